@@ -1,0 +1,52 @@
+# dgrasp: `make reproduce` regenerates results/, `make test` runs the suite; both bootstrap .venv.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+DGRASP := $(BIN)/dgrasp
+WORKERS ?= 2
+
+export MPLBACKEND := Agg
+export OPENBLAS_NUM_THREADS := 1
+export PYTHONHASHSEED := 0
+
+.DEFAULT_GOAL := help
+.PHONY: help venv test test-fast lint format reproduce bench docs clean
+
+help: ## Show this help
+	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e ".[dev]"
+	@touch $(STAMP)
+
+venv: $(STAMP) ## Create .venv and install dgrasp with its dev tools (skipped when up to date)
+
+test: $(STAMP) ## Run the whole test suite (unit + headless simulation)
+	$(BIN)/python -m pytest
+
+test-fast: $(STAMP) ## Run only the tests that need no simulator
+	$(BIN)/python -m pytest -m "not sim"
+
+lint: $(STAMP) ## ruff check and format check
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: $(STAMP) ## Apply ruff's formatting and safe fixes
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
+
+reproduce: $(STAMP) ## Regenerate results/ from experiments/ (sweep, evaluations, figures, results/README.md)
+	$(BIN)/python -m dgrasp.reproduce --workers $(WORKERS)
+
+bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
+	$(BIN)/python -m bench
+
+docs: $(STAMP) ## Regenerate the spec reference in README.md from the schema
+	$(BIN)/python -c "import re, pathlib; from dgrasp.spec import reference_markdown as r; p = pathlib.Path('README.md'); \
+	p.write_text(re.sub(r'<!-- spec-reference:start -->.*<!-- spec-reference:end -->', lambda m: '<!-- spec-reference:start -->\n' + r() + '<!-- spec-reference:end -->', p.read_text(), flags=re.S))"
+
+clean: ## Remove the venv, caches and scratch outputs (keeps committed results/)
+	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info bench.csv
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

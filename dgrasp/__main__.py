@@ -1,0 +1,3 @@
+from dgrasp.cli import app
+
+app(prog_name="dgrasp")

@@ -1,0 +1,130 @@
+"""Run folders: atomic file writes, the resolved spec, and provenance (run.json)."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import socket
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+
+import pandas as pd
+
+from dgrasp.spec import ExperimentSpec, spec_to_yaml
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write `data` to `path` so that readers see the old file or the new one, never a part."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | Path, data: object) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+
+
+def atomic_write_csv(path: str | Path, frame: pd.DataFrame) -> None:
+    """Write a DataFrame as CSV (no index, '\\n' line endings, floats at full precision)."""
+    atomic_write_text(path, frame.to_csv(index=False, lineterminator="\n"))
+
+
+def default_out_dir(spec: ExperimentSpec, command: str) -> Path:
+    """results/<spec name>/<command>/ relative to the working directory."""
+    return Path("results") / spec.name / command
+
+
+def git_state(root: Path = PROJECT_ROOT) -> dict:
+    """The commit and dirty flag of the checkout dgrasp runs from, or None values outside git."""
+
+    def run(*args: str) -> str | None:
+        try:
+            out = subprocess.run(
+                ["git", *args], cwd=root, capture_output=True, text=True, timeout=5, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout.strip()
+
+    commit = run("rev-parse", "HEAD")
+    status = run("status", "--porcelain", "--untracked-files=no") if commit else None
+    return {"commit": commit, "dirty": bool(status) if status is not None else None}
+
+
+def versions() -> dict:
+    def version(name: str) -> str | None:
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return {
+        "dgrasp": version("dgrasp"),
+        "python": platform.python_version(),
+        **{name: version(name) for name in ("pybullet", "numpy", "pandas", "matplotlib")},
+    }
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+@dataclass
+class RunFolder:
+    """One run's output folder. Create it only after every input has been validated."""
+
+    path: Path
+    command: str
+    spec: ExperimentSpec | None = None
+    argv: Sequence[str] = field(default_factory=lambda: list(sys.argv))
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.path = Path(self.path)
+
+    def start(self) -> RunFolder:
+        self.path.mkdir(parents=True, exist_ok=True)
+        if self.spec is not None:
+            atomic_write_text(self.path / "spec.yaml", spec_to_yaml(self.spec))
+        self.info = {
+            "command": self.command,
+            "argv": list(self.argv),
+            "seed": self.spec.seed if self.spec is not None else None,
+            "versions": versions(),
+            "git": git_state(),
+            "host": socket.gethostname(),
+            "start": _now(),
+            "end": None,
+            "status": "running",
+        }
+        self.write_info()
+        return self
+
+    def write_info(self) -> None:
+        atomic_write_json(self.path / "run.json", self.info)
+
+    def finish(self, status: str = "ok", **extra: object) -> None:
+        self.info.update(extra, end=_now(), status=status)
+        self.write_info()

@@ -1,0 +1,148 @@
+import math
+
+import pytest
+
+from dgrasp.spec import (
+    ExperimentSpec,
+    SpecError,
+    apply_override,
+    load_spec,
+    parse_yaml,
+    spec_to_yaml,
+    validate_spec,
+    with_overrides,
+)
+from tests.conftest import EXPERIMENTS
+
+
+@pytest.mark.parametrize("name", ["linear", "circular", "sinusoidal", "tpose", "smoke"])
+def test_shipped_specs_load(name):
+    spec = load_spec(EXPERIMENTS / f"{name}.yaml")
+    assert spec.name == name
+
+
+def test_defaults_are_the_papers_phase_one_setup():
+    spec = ExperimentSpec()
+    assert spec.robot == "panda"
+    assert (spec.path.type, spec.path.x, spec.path.start_y, spec.path.direction) == ("linear", 0.6, 0.4, -1)
+    assert spec.path.speed == 0.1
+    assert spec.object.size == 0.05
+    assert spec.arm.hover == 0.5
+    assert (spec.planner.horizon, spec.planner.dt) == (30.0, 0.01)
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "fragment"),
+    [
+        ("colour: red", "colour", "unknown key"),
+        ("path: {speedd: 0.1}", "path.speedd", "unknown key"),
+        ("path: {type: linaer}", "path.type", "unknown path type 'linaer'"),
+        ("path: {speed: -0.1}", "path.speed", "greater than 0"),
+        ("path: {speed: .nan}", "path.speed", "finite"),
+        ("predictor: {lam: 1.5}", "predictor.lam", "less than or equal to 1"),
+        ("path: {speed: fast}", "path.speed", "valid number"),
+        ("path: {speed: '0.1'}", "path.speed", "valid number"),
+        ("predictor: {degree: 1.5}", "predictor.degree", "valid integer"),
+        ("planner: {k: 0}", "planner.k", "greater than or equal to 1"),
+        ("path: {type: circular, radius: -1}", "path.radius", "greater than"),
+        ("path: {type: circular, center: [0.6]}", "path.center", ""),
+        ("path: {x: 1.2}", "path.x", "outside the table"),
+        ("path: {type: circular, center: [0.9, 0.0], radius: 0.2}", "path.center", "outside the table"),
+        ("gripper: {max_opening: 0.04}", "gripper.max_opening", "must exceed object.size"),
+        ("observer: {type: lidar}", "observer.type", "'ground_truth' or 'camera'"),
+    ],
+)
+def test_bad_values_name_the_file_and_key(write_spec, text, key, fragment):
+    path = write_spec(text)
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    err = info.value
+    assert err.key == key
+    assert fragment in err.message
+    assert str(path) in str(err)
+    assert "\n" not in str(err)
+
+
+def test_duplicate_key_is_an_error(write_spec):
+    with pytest.raises(SpecError, match="line 3: duplicate key 'speed'"):
+        load_spec(write_spec("path:\n  speed: 0.1\n  speed: 0.2\n"))
+
+
+def test_unparseable_yaml_is_an_error(write_spec):
+    with pytest.raises(SpecError, match="not valid YAML"):
+        load_spec(write_spec("path: [0.1\n"))
+
+
+def test_missing_file_and_directory(tmp_path):
+    with pytest.raises(SpecError, match="no such file"):
+        load_spec(tmp_path / "absent.yaml")
+    with pytest.raises(SpecError, match="is a directory"):
+        load_spec(tmp_path)
+
+
+def test_top_level_must_be_a_mapping(write_spec):
+    with pytest.raises(SpecError, match="must be a mapping"):
+        load_spec(write_spec("- 1\n- 2\n"))
+
+
+def test_yaml_1_2_scalars():
+    data = parse_yaml("a: 1e3\nb: no\nc: on\nd: true\ne: -2.5E-1\nf: .inf", "x")
+    assert data["a"] == 1000.0 and isinstance(data["a"], float)
+    assert data["b"] == "no" and data["c"] == "on"
+    assert data["d"] is True
+    assert data["e"] == -0.25
+    assert math.isinf(data["f"])
+
+
+def test_scientific_delta_is_a_number(write_spec):
+    assert load_spec(write_spec("predictor: {delta: 1e4}")).predictor.delta == 1e4
+
+
+def test_empty_file_gives_defaults(write_spec):
+    assert load_spec(write_spec("")) == ExperimentSpec()
+
+
+def test_overrides_are_typed_and_validated(write_spec):
+    path = write_spec("path: {type: linear, speed: 0.1}")
+    spec = load_spec(path, ["path.speed=0.3", "predictor.lam=0.98", "planner.k=16", "name=fast"])
+    assert (spec.path.speed, spec.predictor.lam, spec.planner.k, spec.name) == (0.3, 0.98, 16, "fast")
+    spec = load_spec(path, ["path.type=circular"])
+    assert spec.path.type == "circular"
+
+
+@pytest.mark.parametrize(
+    ("assignment", "key", "fragment"),
+    [
+        ("path.sped=0.3", "path.sped", "unknown key"),
+        ("colour.hue=1", "colour", "not a spec section"),
+        ("seed.x=1", "seed", "a value, not a section"),
+        ("robot.arm=1", "robot", "a value, not a section"),
+        ("path.speed.x=1", "path.speed", "a value, not a section"),
+        ("path.speed", "path.speed", "KEY=VALUE"),
+        ("path.speed=abc", "path.speed", "valid number"),
+        ("predictor.lam=1.5", "predictor.lam", "less than or equal to 1"),
+    ],
+)
+def test_bad_overrides(write_spec, assignment, key, fragment):
+    with pytest.raises(SpecError) as info:
+        load_spec(write_spec("seed: 1"), [assignment])
+    assert info.value.key == key
+    assert fragment in info.value.message
+
+
+def test_apply_override_does_not_mutate():
+    data = {"path": {"speed": 0.1}}
+    out = apply_override(data, "path.speed=0.2")
+    assert data == {"path": {"speed": 0.1}} and out == {"path": {"speed": 0.2}}
+
+
+def test_resolved_yaml_round_trips():
+    spec = with_overrides(ExperimentSpec(), ["path.type=circular", "path.radius=0.12", "seed=5"])
+    again = validate_spec(parse_yaml(spec_to_yaml(spec), "resolved"), "resolved")
+    assert again == spec
+
+
+def test_spec_is_frozen():
+    spec = ExperimentSpec()
+    with pytest.raises(Exception, match="frozen"):
+        spec.seed = 3
