@@ -95,6 +95,9 @@ class _PathBase(_Section):
 
 class LinearPathSpec(_PathBase):
     type: Literal["linear"] = "linear"
+    ramp: NonNeg = Field(
+        0.25, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
+    )
     x: Num = Field(0.6, description="Belt centre line, x in the table frame (m).")
     start_y: Num = Field(0.4, description="Where the object starts along the belt (m).")
     direction: Literal[1, -1] = Field(-1, description="Direction of motion along y: +1 or -1.")
@@ -137,8 +140,13 @@ class PredictorSpec(_Section):
         "auto",
         description="Angular frequency of the cos/sin features (rad/s); 0 drops them; auto estimates it.",
     )
+    oscillation: Literal["both", "x", "y", "circle"] = Field(
+        "both",
+        description="Where the cos/sin pair goes: both axes (the paper's), x or y only, or one rotating pair "
+        "shared by x and y (a circle).",
+    )
     lam: Annotated[Num, Field(gt=0, le=1)] = Field(1.0, description="RLS forgetting factor λ, 0 < λ ≤ 1.")
-    delta: Annotated[Num, Field(gt=0)] = Field(1e5, description="Initial covariance P(0) = δ·I.")
+    delta: Annotated[Num, Field(gt=0)] = Field(1e8, description="Initial covariance P(0) = δ·I.")
     converge_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
         0.002, description="Converged when the predicted path moves less than this between updates (m)."
     )
@@ -154,9 +162,7 @@ class PlannerSpec(_Section):
     spacing: Annotated[Num, Field(gt=0, le=0.5)] = Field(
         0.02, description="Distance between consecutive candidates along the predicted path (m)."
     )
-    ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(
-        0.05, description="IK time limit per candidate, m (s)."
-    )
+    ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(0.05, description="IK time limit per candidate, m (s).")
     ik_solvers: Annotated[Int, Field(ge=1, le=64)] = Field(
         4,
         description="Kinematic solvers in the IK pool; candidates are solved in batches of this size.",
@@ -178,12 +184,15 @@ class PlannerSpec(_Section):
     margin: Annotated[Num, Field(ge=0, le=5)] = Field(
         0.05, description="Slack required between the arm's arrival and the object's (s)."
     )
+    refine_arrival: Annotated[bool, Strict()] = Field(
+        True,
+        description="Keep observing during the approach and re-time the close to the latest predicted arrival "
+        "(false: close at the planned time, as in the paper).",
+    )
 
 
 class GripperSpec(_Section):
-    max_opening: Annotated[Num, Field(gt=0, le=0.2)] = Field(
-        0.08, description="Finger opening when open (m)."
-    )
+    max_opening: Annotated[Num, Field(gt=0, le=0.2)] = Field(0.08, description="Finger opening when open (m).")
     velocity: Annotated[Num, Field(gt=0, le=1)] = Field(
         0.1, description="Closing speed of the opening (m/s); t_gripper = (max_opening − size)/velocity."
     )
@@ -249,8 +258,9 @@ def _path_extent(path, size: float):
         yield "path.center", "y", (cy - r, cy + r)
         return
     amp = path.amplitude if path.type == "sinusoidal" else 0.0
+    ramp_start = path.start_y - path.direction * path.speed * path.ramp / 2  # where the carrier starts from rest
     yield "path.x", "x", (path.x - amp - h, path.x + amp + h)
-    yield "path.start_y", "y", (path.start_y - h, path.start_y + h)
+    yield "path.start_y", "y", (min(path.start_y, ramp_start) - h, max(path.start_y, ramp_start) + h)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -262,9 +272,7 @@ class _StrictLoader(yaml.SafeLoader):
 
 
 _StrictLoader.yaml_implicit_resolvers = {
-    first: [
-        (tag, rx) for tag, rx in resolvers if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")
-    ]
+    first: [(tag, rx) for tag, rx in resolvers if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
     for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _StrictLoader.add_implicit_resolver(
@@ -376,9 +384,7 @@ def _kind(parts: Sequence[str]) -> str:
             models = list(_PATH_MODELS.values())
             continue
         models = [
-            f.annotation
-            for f in fields
-            if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)
+            f.annotation for f in fields if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)
         ]
         if not models:
             return "value" if part == parts[-1] else "unknown"
@@ -474,9 +480,7 @@ def _plain(data: Any) -> Any:
     return data
 
 
-def with_overrides(
-    spec: ExperimentSpec, assignments: Sequence[str], source: str = "--grid"
-) -> ExperimentSpec:
+def with_overrides(spec: ExperimentSpec, assignments: Sequence[str], source: str = "--grid") -> ExperimentSpec:
     """A copy of a validated spec with dotted assignments applied and validated again."""
     data = _plain(spec.model_dump(mode="python", exclude_unset=True))
     for assignment in assignments:

@@ -1,0 +1,204 @@
+"""Arm moves built from verified IK: the transfer to a hover pose, Cartesian-straight vertical moves, and a grasp.
+
+All heights are of the grasp frame above the table top (m); yaw is the grasp frame's x axis (rad), which the
+fingers close across.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dgrasp.sim.arm import Arm, IKResult, IKSolver
+from dgrasp.sim.world import World
+from dgrasp.spec import ExperimentSpec
+from dgrasp.timing import Trapezoid, gripper_close_time
+
+VERTICAL_STEP = 0.04  # spacing of IK waypoints along a vertical move (m); keeps it straight within ~2 mm
+
+
+@dataclass(frozen=True)
+class MovePlan:
+    """A planned move: the trajectory (None when unreachable), the IK answers behind it, and why it failed."""
+
+    motion: Trapezoid | None
+    ik: tuple[IKResult, ...]
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.motion is not None
+
+    @property
+    def duration(self) -> float:
+        return self.motion.duration if self.motion is not None else float("nan")
+
+    @property
+    def ik_wall_s(self) -> float:
+        return float(sum(r.wall_s for r in self.ik))
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.motion.q1 if self.motion is not None else self.ik[-1].q
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """Pre-grasp → hover above (x, y) → straight down to the grasp height: the two moves of t_pose."""
+
+    transfer: MovePlan
+    descent: MovePlan
+    yaw: float
+    target: tuple[float, float, float]
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.transfer.ok and self.descent.ok
+
+    @property
+    def duration(self) -> float:
+        """The planned t_pose (s): transfer plus descent."""
+        return self.transfer.duration + self.descent.duration
+
+    @property
+    def reason(self) -> str:
+        return self.transfer.reason or self.descent.reason
+
+    @property
+    def ik_calls(self) -> int:
+        return len(self.transfer.ik) + len(self.descent.ik)
+
+    @property
+    def ik_wall_s(self) -> float:
+        return self.transfer.ik_wall_s + self.descent.ik_wall_s
+
+    @property
+    def joint_distance(self) -> float:
+        return sum(m.motion.joint_distance() for m in (self.transfer, self.descent) if m.motion is not None)
+
+
+def grasp_height(spec: ExperimentSpec) -> float:
+    """Grasp-frame height at which the finger pads are centred on the cube (m above the table)."""
+    return spec.scene.belt_height + spec.object.size / 2
+
+
+def plan_transfer(arm: Arm, ik: IKSolver, q_start, xyz, yaw: float, timeout: float | None = None) -> MovePlan:
+    """A straight joint-space move from q_start to the grasp frame at xyz pointing down at yaw."""
+    result = ik.solve(xyz, yaw, np.asarray(q_start, dtype=float), timeout=timeout)
+    if not result.success:
+        return MovePlan(
+            None,
+            (result,),
+            f"unreachable: IK misses {tuple(np.round(xyz, 3))} by {result.position_error * 1000:.1f} mm",
+        )
+    return MovePlan(arm.plan([q_start, result.q]), (result,))
+
+
+def plan_vertical(arm: Arm, ik: IKSolver, q_start, xy, z_from: float, z_to: float, yaw: float) -> MovePlan:
+    """A Cartesian-straight vertical move of the grasp frame from z_from to z_to above (x, y)."""
+    n = max(2, int(np.ceil(abs(z_to - z_from) / VERTICAL_STEP)) + 1)
+    q = np.asarray(q_start, dtype=float)
+    waypoints, answers = [q], []
+    for z in np.linspace(z_from, z_to, n)[1:]:
+        result = ik.solve((xy[0], xy[1], z), yaw, q, both_yaws=False)
+        answers.append(result)
+        if not result.success:
+            return MovePlan(
+                None, tuple(answers), f"unreachable: IK misses z = {z:.3f} m by {result.position_error * 1000:.1f} mm"
+            )
+        q = result.q
+        waypoints.append(q)
+    return MovePlan(arm.plan(waypoints), tuple(answers))
+
+
+def plan_grasp(
+    arm: Arm, ik: IKSolver, q_pregrasp, xy, yaw: float, hover: float, z_grasp: float, timeout: float | None = None
+) -> GraspPlan:
+    """The t_pose motion: from the pre-grasp joints to hover height above xy, then straight down to z_grasp."""
+    transfer = plan_transfer(arm, ik, q_pregrasp, (xy[0], xy[1], hover), yaw, timeout)
+    if not transfer.ok:
+        return GraspPlan(transfer, MovePlan(None, (), ""), yaw, (xy[0], xy[1], z_grasp))
+    chosen_yaw = transfer.ik[0].yaw
+    descent = plan_vertical(arm, ik, transfer.end, xy, hover, z_grasp, chosen_yaw)
+    return GraspPlan(transfer, descent, chosen_yaw, (xy[0], xy[1], z_grasp))
+
+
+def execute(world: World, motion: Trapezoid, settle: float = 0.0, step=None) -> float:
+    """Run a motion from now to its end (+ settle seconds), stepping with `step` (default world.step)."""
+    start = world.t
+    world.arm.follow(motion, start)
+    run_until(world, start + motion.duration + settle, step)
+    return start
+
+
+def run_until(world: World, t_end: float, step=None) -> None:
+    step = step or world.step
+    while world.t < t_end - 1e-9:
+        step()
+
+
+def close_gripper(world: World, spec: ExperimentSpec) -> float:
+    """Start closing the fingers at the spec's speed and force; returns t_gripper (s)."""
+    world.arm.set_gripper(0.0, spec.gripper.velocity / 2, spec.gripper.force)
+    return gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
+
+
+def open_gripper(world: World, spec: ExperimentSpec) -> None:
+    world.arm.set_gripper(spec.gripper.max_opening / 2, 1.0, spec.gripper.force)
+
+
+def object_in_grasp_frame(world: World) -> np.ndarray:
+    """The object's centre in the grasp frame (m): x along the approach-perpendicular, y the finger axis."""
+    pos, quat = world.arm.ee_pose()
+    rot = np.array(world.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+    return rot.T @ (world.object_state().position - pos)
+
+
+def object_in_hand(world: World, spec: ExperimentSpec) -> bool:
+    """Whether the object sits between the finger pads (within 1 cm sideways, 2 cm along the fingers)."""
+    local = object_in_grasp_frame(world)
+    half = spec.object.size / 2
+    return bool(abs(local[0]) < half + 0.01 and abs(local[1]) < half + 0.01 and abs(local[2]) < half + 0.02)
+
+
+def lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float, step=None) -> MovePlan:
+    """Lift the grasp frame straight up by spec.arm.lift_height from z_grasp, and run it."""
+    plan = plan_vertical(world.arm, ik, world.arm.q(), xy, z_grasp, z_grasp + spec.arm.lift_height, yaw)
+    if plan.ok:
+        execute(world, plan.motion, step=step)
+    return plan
+
+
+def held(world: World, spec: ExperimentSpec) -> bool:
+    """Success: the object is above the carrier by at least half the lift and between the fingers."""
+    z = world.object_state().position[2] - world.surface_z - spec.object.size / 2
+    return bool(z >= spec.arm.lift_height / 2 and object_in_hand(world, spec))
+
+
+@dataclass(frozen=True)
+class GraspOutcome:
+    success: bool
+    reason: str
+    slip: float  # object motion in the grasp frame during the hold (m)
+
+
+def grasp_static(world: World, ik: IKSolver, spec: ExperimentSpec, q_pregrasp, xy, yaw: float, hold: float = 1.0):
+    """The static grasp primitive: move above (x, y), descend, close, lift by lift_height, hold, judge."""
+    z = grasp_height(spec)
+    plan = plan_grasp(world.arm, ik, q_pregrasp, xy, yaw, spec.arm.hover, z)
+    if not plan.ok:
+        return GraspOutcome(False, plan.reason, float("nan"))
+    open_gripper(world, spec)
+    execute(world, plan.transfer.motion)
+    execute(world, plan.descent.motion, settle=0.05)
+    run_until(world, world.t + close_gripper(world, spec) + 0.1)
+    if not object_in_hand(world, spec):
+        return GraspOutcome(False, "missed", float("nan"))
+    if not lift(world, ik, spec, xy, plan.yaw, z).ok:
+        return GraspOutcome(False, "unreachable_lift", float("nan"))
+    before = object_in_grasp_frame(world)
+    run_until(world, world.t + hold)
+    slip = float(np.linalg.norm(object_in_grasp_frame(world) - before))
+    return GraspOutcome(held(world, spec), "" if held(world, spec) else "dropped", slip)

@@ -1,0 +1,40 @@
+"""Whether a spec's path ever comes within the arm's reach: checked before any trial runs."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dgrasp import paths
+from dgrasp.sim import moves
+from dgrasp.sim.arm import IKSolver
+from dgrasp.sim.robots import robot_model
+from dgrasp.spec import ExperimentSpec
+
+SAMPLE_DT = 0.1  # s between path samples
+
+
+def path_reach(spec: ExperimentSpec) -> tuple[bool, str]:
+    """(True, "") if some point of the path within the planning horizon can be grasped; else (False, why)."""
+    path = paths.from_spec(spec.path)
+    ts = np.arange(0.0, spec.planner.horizon + SAMPLE_DT / 2, SAMPLE_DT)
+    points = path.position(ts)
+    headings = path.heading(ts)
+    (x0, x1), (y0, y1) = spec.scene.table_x, spec.scene.table_y
+    model = robot_model(spec.robot, spec.arm.torso_height)
+    ik = IKSolver(model, tol=spec.arm.ik_tol)
+    try:
+        seed = np.asarray(model.ready)
+        z_grasp = moves.grasp_height(spec)
+        on_table = (points[:, 0] > x0) & (points[:, 0] < x1) & (points[:, 1] > y0) & (points[:, 1] < y1)
+        for (x, y), heading in zip(points[on_table], headings[on_table], strict=True):
+            low = ik.solve((x, y, z_grasp), heading, seed)
+            if low.success and ik.solve((x, y, spec.arm.hover), heading, low.q).success:
+                return True, ""
+    finally:
+        ik.close()
+    if not on_table.any():
+        return False, "the path leaves the table before the first observation"
+    return False, (
+        f"the path never comes within the {spec.robot}'s reach within the planning horizon "
+        f"({spec.planner.horizon} s): no point of it can be grasped from hover {spec.arm.hover} m"
+    )

@@ -1,0 +1,113 @@
+"""Measuring one t_pose point in simulation: plan the grasp motion, run it, time it until the arm has settled."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from dgrasp.sim import moves
+from dgrasp.sim.arm import IKSolver
+from dgrasp.sim.world import World
+from dgrasp.spec import ExperimentSpec
+
+SETTLE_TOL = 5e-4  # grasp frame within this of the target (m) ...
+SETTLE_SPEED = 0.02  # ... with every arm joint slower than this (rad/s), and staying so
+SETTLE_WINDOW = 0.3  # how long after the planned end to keep watching (s)
+
+
+class SweepContext:
+    """A world with the arm at the pre-grasp pose, saved once and restored before every point."""
+
+    def __init__(self, spec: ExperimentSpec):
+        from dgrasp.sweep import sweep_yaw
+
+        self.spec = spec
+        self.world = World(spec, with_object=False)
+        self.ik = IKSolver(self.world.model, tol=spec.arm.ik_tol)
+        self.yaw = sweep_yaw(spec)
+        self.z_grasp = moves.grasp_height(spec)
+        px, py = spec.arm.pregrasp
+        pre = self.ik.solve((px, py, spec.arm.hover), self.yaw, np.asarray(self.world.model.ready))
+        if not pre.success:
+            raise RuntimeError(f"the pre-grasp pose ({px}, {py}, {spec.arm.hover}) is unreachable for {spec.robot}")
+        self.q_pregrasp = pre.q
+        self.world.arm.reset(self.q_pregrasp)
+        self.world.run_until(self.world.t + 0.1)
+        self.t0 = self.world.t
+        self.state = self.world.save()
+
+    def measure(self, iteration: int, y: float) -> dict:
+        """One row of tpose.csv for the grasp at (x_pregrasp, y)."""
+        spec, world = self.spec, self.world
+        world.restore(self.state, self.t0)
+        x = spec.arm.pregrasp[0]
+        plan = moves.plan_grasp(world.arm, self.ik, self.q_pregrasp, (x, y), self.yaw, spec.arm.hover, self.z_grasp)
+        row = {
+            "iteration": iteration,
+            "y": y,
+            "ik_time_wall": plan.ik_wall_s,
+            "ik_time_sim": plan.ik_calls * spec.planner.ik_call_s,
+            "ik_calls": plan.ik_calls,
+            "reachable": plan.ok,
+            "reason": plan.reason,
+        }
+        if not plan.ok:
+            nan = float("nan")
+            return {
+                **row,
+                **dict.fromkeys(
+                    (
+                        "t_pose_estimate",
+                        "t_pose_actual",
+                        "offset",
+                        "t_transfer",
+                        "t_descent",
+                        "joint_distance",
+                        "final_error_mm",
+                    ),
+                    nan,
+                ),
+            }
+        target = np.asarray(plan.target)
+        start = world.t
+        world.arm.follow(plan.transfer.motion, start)
+        t_descent = start + plan.transfer.duration
+        descending, settled_at = False, None
+        end = start + plan.duration + SETTLE_WINDOW
+        err = float("inf")
+        while world.t < end - 1e-12:
+            if not descending and world.t >= t_descent - 1e-9:
+                world.arm.follow(plan.descent.motion, t_descent)
+                descending = True
+            world.step()
+            pos, _ = world.arm.ee_pose()
+            err = float(np.linalg.norm(pos - target))
+            still = err < SETTLE_TOL and np.abs(world.arm.qd()).max() < SETTLE_SPEED and descending
+            if still and settled_at is None:
+                settled_at = world.t
+            elif not still:
+                settled_at = None
+        actual = (settled_at - start) if settled_at is not None else float("nan")
+        return {
+            **row,
+            "t_pose_estimate": plan.duration,
+            "t_pose_actual": actual,
+            "offset": actual - plan.duration,
+            "t_transfer": plan.transfer.duration,
+            "t_descent": plan.descent.duration,
+            "joint_distance": plan.joint_distance,
+            "final_error_mm": err * 1000,
+            "reachable": bool(np.isfinite(actual)),
+            "reason": "" if np.isfinite(actual) else "did not settle within the tolerance",
+        }
+
+
+@functools.lru_cache(maxsize=4)
+def _context(spec_json: str) -> SweepContext:
+    return SweepContext(ExperimentSpec.model_validate_json(spec_json))
+
+
+def sweep_context(spec: ExperimentSpec) -> SweepContext:
+    """This process's sweep context for `spec` (built once, reused for every point it measures)."""
+    return _context(spec.model_dump_json())

@@ -1,0 +1,138 @@
+"""The physical world: belts and carriers move the object by contact, the arm by its controllers."""
+
+import numpy as np
+import pytest
+
+from dgrasp.spec import ExperimentSpec, with_overrides
+
+pytestmark = pytest.mark.sim
+
+from dgrasp.sim import moves  # noqa: E402
+from dgrasp.sim.arm import IKSolver  # noqa: E402
+from dgrasp.sim.robots import PANDA  # noqa: E402
+from dgrasp.sim.world import World, WorldError  # noqa: E402
+from dgrasp.trace import trace  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def ik():
+    solver = IKSolver(PANDA)
+    yield solver
+    solver.close()
+
+
+@pytest.mark.parametrize("speed", [0.05, 0.1, 0.3, 0.5])
+@pytest.mark.parametrize("direction", [-1, 1])
+def test_belt_carries_the_cube_at_the_commanded_speed(speed, direction):
+    start = 0.7 if direction == -1 else -0.7
+    spec = with_overrides(
+        ExperimentSpec(), [f"path.speed={speed}", f"path.direction={direction}", f"path.start_y={start}"]
+    )
+    frame = trace(spec, 3.0)
+    assert frame["t"].iloc[-1] == pytest.approx(3.0, abs=0.01)
+    v = np.polyfit(frame["t"], frame["y"], 1)[0]
+    assert abs(v - direction * speed) / speed < 0.005, f"measured {v:+.5f} m/s"
+    assert frame["z"].max() - frame["z"].min() < 0.0005
+    assert (frame["x"] - 0.6).abs().max() < 0.001
+
+
+def test_turntable_keeps_the_cube_on_its_circle():
+    spec = with_overrides(ExperimentSpec(), ["path.type=circular", "path.radius=0.15", "path.speed=0.1"])
+    frame = trace(spec, 6.0)
+    r = np.hypot(frame["x"] - 0.6, frame["y"])
+    assert np.sqrt(np.mean((r - 0.15) ** 2)) < 0.002
+    assert frame["t"].iloc[-1] * 0.1 / 0.15 > 3.5  # more than half a turn
+    # the cube turns with the table: its yaw follows the heading (mod a quarter turn)
+    heading = np.arctan2(frame["y"], frame["x"] - 0.6) + np.pi / 2
+    rel = np.angle(np.exp(4j * (frame["yaw"] - heading))) / 4
+    assert np.abs(rel - rel[0]).max() < np.radians(2)
+
+
+def test_carrier_plate_follows_the_sinusoid():
+    spec = with_overrides(ExperimentSpec(), ["path.type=sinusoidal", "path.amplitude=0.08", "path.frequency=0.25"])
+    frame = trace(spec, 6.0)
+    dev = np.hypot(frame["x"] - frame["x_ref"], frame["y"] - frame["y_ref"])
+    assert np.sqrt(np.mean(dev**2)) < 0.002
+    assert frame["x"].max() - frame["x"].min() > 0.15  # it really sways by ±0.08 m
+
+
+def test_same_spec_and_seed_give_an_identical_trace():
+    spec = with_overrides(ExperimentSpec(), ["path.type=circular"])
+    a, b = trace(spec, 1.0), trace(spec, 1.0)
+    assert a.to_csv() == b.to_csv()
+
+
+def test_world_reports_an_object_off_the_table():
+    spec = ExperimentSpec()
+    with World(spec) as world:
+        world.client.resetBasePositionAndOrientation(world.object, [0.6, 3.0, 0.1], [0, 0, 0, 1])
+        with pytest.raises(WorldError, match="out_of_workspace"):
+            world.step()
+
+
+def test_ik_is_verified_by_forward_kinematics(ik):
+    seed = np.asarray(PANDA.ready)
+    ok = ik.solve((0.6, 0.2, 0.1), -np.pi / 2, seed)
+    assert ok.success and ok.position_error < 1e-4
+    pos, _ = ik.forward(ok.q)
+    assert np.linalg.norm(pos - [0.6, 0.2, 0.1]) < 1e-4
+    far = ik.solve((1.6, 0.0, 0.1), -np.pi / 2, seed)
+    assert not far.success and far.position_error > 0.1
+
+
+@pytest.fixture(scope="module")
+def sweep_points():
+    from dgrasp.sim.tpose import SweepContext
+
+    ctx = SweepContext(ExperimentSpec())
+    return [ctx.measure(i, y) for i, y in enumerate(np.linspace(0.4, -0.4, 5))]
+
+
+def test_planned_arm_moves_take_the_planned_time(sweep_points):
+    for row in sweep_points:
+        assert row["reachable"], row
+        assert abs(row["offset"]) <= 0.01, row
+
+
+def test_sweep_points_do_not_leak_into_each_other():
+    from dgrasp.sim.tpose import SweepContext
+
+    ctx = SweepContext(ExperimentSpec())
+    a = ctx.measure(0, 0.2)
+    ctx.measure(1, -0.3)
+    b = ctx.measure(0, 0.2)
+    assert {k: v for k, v in a.items() if k != "ik_time_wall"} == {k: v for k, v in b.items() if k != "ik_time_wall"}
+
+
+def test_static_grasp_across_the_belt(ik):
+    spec = ExperimentSpec()
+    yaw = -np.pi / 2
+    q_pre = ik.solve((0.6, 0.0, spec.arm.hover), yaw, np.asarray(PANDA.ready)).q
+    outcomes = []
+    for y in np.linspace(0.4, -0.4, 9):
+        with World(spec) as world:
+            world.carrier.update = lambda t: None  # belt stopped
+            world.arm.reset(q_pre)
+            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, moves.grasp_height(spec)], [0, 0, 0, 1])
+            moves.run_until(world, world.t + 0.2)
+            outcomes.append(moves.grasp_static(world, ik, spec, q_pre, (0.6, y), yaw, hold=1.0))
+    assert [o.success for o in outcomes] == [True] * 9, [o.reason for o in outcomes]
+    assert max(o.slip for o in outcomes) < 0.001
+
+
+def test_a_lifted_object_is_no_longer_carried(ik):
+    spec = with_overrides(ExperimentSpec(), ["path.speed=0.3"])
+    yaw = -np.pi / 2
+    q_pre = ik.solve((0.6, 0.0, spec.arm.hover), yaw, np.asarray(PANDA.ready)).q
+    with World(spec) as world:
+        running = world.carrier.update
+        world.carrier.update = lambda t: None
+        world.arm.reset(q_pre)
+        world.client.resetBasePositionAndOrientation(world.object, [0.6, 0.1, moves.grasp_height(spec)], [0, 0, 0, 1])
+        moves.run_until(world, world.t + 0.2)
+        assert moves.grasp_static(world, ik, spec, q_pre, (0.6, 0.1), yaw, hold=0.2).success
+        world.carrier.update = running  # the belt runs again under the lifted cube
+        before = world.object_state().position
+        moves.run_until(world, world.t + 1.0)
+        after = world.object_state().position
+    assert np.linalg.norm(after[:2] - before[:2]) < 0.001
