@@ -168,15 +168,24 @@ class CircularPath(Path):
         return self.direction * np.stack([-np.sin(a), np.cos(a)], axis=-1)
 
 
+def path_omega(spec_path) -> float:
+    """The angular frequency of a configured path (rad/s): speed/radius, 2π·frequency, or 0 for a line."""
+    if spec_path.type == "circular":
+        return spec_path.speed / spec_path.radius
+    if spec_path.type == "sinusoidal":
+        return 2 * np.pi * spec_path.frequency
+    return 0.0
+
+
 def from_spec(spec_path, offset: float = 0.0) -> Path:
     """Build a Path from a spec's `path` section (degrees become radians here)."""
     profile = SpeedProfile(spec_path.speed, spec_path.ramp)
     if spec_path.type == "linear":
-        return LinearPath(spec_path.x, spec_path.start_y, spec_path.direction, profile, offset)
+        return LinearPath(spec_path.x, spec_path.y0, spec_path.direction, profile, offset)
     if spec_path.type == "sinusoidal":
         return SinusoidalPath(
             spec_path.x,
-            spec_path.start_y,
+            spec_path.y0,
             spec_path.direction,
             spec_path.amplitude,
             spec_path.frequency,

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator, model_validator
 
 Num = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 Pos = Annotated[Num, Field(gt=0)]
@@ -99,8 +99,18 @@ class LinearPathSpec(_PathBase):
         0.25, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
     )
     x: Num = Field(0.6, description="Belt centre line, x in the table frame (m).")
-    start_y: Num = Field(0.4, description="Where the object starts along the belt (m).")
+    start_y: Num | None = Field(
+        None, description="Where the object is at the first observation, y (m); null: start_distance upstream of y = 0."
+    )
+    start_distance: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.4, description="With start_y null, the start is this far upstream of y = 0: y = −direction × distance (m)."
+    )
     direction: Literal[1, -1] = Field(-1, description="Direction of motion along y: +1 or -1.")
+
+    @property
+    def y0(self) -> float:
+        """The start y (m): start_y, or start_distance upstream of y = 0."""
+        return self.start_y if self.start_y is not None else -self.direction * self.start_distance
 
 
 class SinusoidalPathSpec(LinearPathSpec):
@@ -135,8 +145,10 @@ class ObserverSpec(_Section):
 
 
 class PredictorSpec(_Section):
-    degree: Annotated[Int, Field(ge=0, le=4)] = Field(1, description="Polynomial degree of the RLS features.")
-    omega: Annotated[Num, Field(ge=0, le=50)] | Literal["auto"] = Field(
+    degree: int | tuple[int, int] = Field(
+        1, description="Polynomial degree of the RLS features (0–4): one for both axes, or [degree_x, degree_y]."
+    )
+    omega: Annotated[Num, Field(ge=0, le=50)] | Literal["auto", "path"] = Field(
         "auto",
         description="Angular frequency of the cos/sin features (rad/s); 0 drops them; auto estimates it.",
     )
@@ -153,6 +165,26 @@ class PredictorSpec(_Section):
     min_observations: Annotated[Int, Field(ge=3, le=1000)] = Field(
         10, description="Observations before convergence may be declared."
     )
+    horizon: Annotated[Num, Field(gt=0, le=30)] = Field(
+        1.5, description="Convergence is judged on the prediction from now to this far ahead (s)."
+    )
+    converge_std: Annotated[Num, Field(gt=0, le=0.1)] | None = Field(
+        0.003,
+        description="Converged also needs the prediction's standard error (from the fit's covariance and residuals) "
+        "below this over the horizon (m); null: the paper's test alone.",
+    )
+
+    @field_validator("degree", mode="before")
+    @classmethod
+    def _degree(cls, value: Any) -> int | tuple[int, int]:
+        def ok(v: Any) -> bool:
+            return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 4
+
+        if ok(value):
+            return value
+        if isinstance(value, list | tuple) and len(value) == 2 and all(ok(v) for v in value):
+            return (value[0], value[1])
+        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {value!r}")
 
 
 class PlannerSpec(_Section):
@@ -258,9 +290,10 @@ def _path_extent(path, size: float):
         yield "path.center", "y", (cy - r, cy + r)
         return
     amp = path.amplitude if path.type == "sinusoidal" else 0.0
-    ramp_start = path.start_y - path.direction * path.speed * path.ramp / 2  # where the carrier starts from rest
+    ramp_start = path.y0 - path.direction * path.speed * path.ramp / 2  # where the carrier starts from rest
+    key = "path.start_y" if path.start_y is not None else "path.start_distance"
     yield "path.x", "x", (path.x - amp - h, path.x + amp + h)
-    yield "path.start_y", "y", (min(path.start_y, ramp_start) - h, max(path.start_y, ramp_start) + h)
+    yield key, "y", (min(path.y0, ramp_start) - h, max(path.y0, ramp_start) + h)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -414,7 +447,8 @@ def _spec_error(exc: ValidationError, source: str, data: Any) -> SpecError:
         if isinstance(part, int):
             item = f"item {part}: "
             break
-        loc.append(str(part))
+        if re.fullmatch(r"[A-Za-z_]\w*", str(part)):  # skip pydantic's union-member tags
+            loc.append(str(part))
     if len(loc) >= 2 and loc[0] == "path" and loc[1] in _PATH_TAGS:
         del loc[1]
     key = ".".join(loc)

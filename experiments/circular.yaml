@@ -1,4 +1,6 @@
-# A cube on a turntable: circle of radius 0.15 m around (0.6, 0), 0.1 m/s along the circle.
+# A cube on a turntable: a circle of radius 0.15 m around (0.6, 0) at 0.1 m/s, counter-clockwise from 90°.
+# The circle model shares one rotating cos/sin pair between x and y; ω is the configured path's (speed/radius),
+# the fit learns centre, radius, phase and direction. predictor.omega: auto estimates ω too (needs ~3 s).
 name: circular
 seed: 0
 robot: panda
@@ -8,12 +10,16 @@ path:
   center: [0.6, 0.0]
   radius: 0.15
   start_angle: 90
+arm:
+  hover: 0.25
 observer:
   type: ground_truth
-  rate_hz: 30
+  rate_hz: 60
   noise_std: 0.002
 predictor:
   degree: 0
-  omega: auto
+  omega: path
+  oscillation: circle
+  converge_tol: 0.005
 evaluate:
   trials: 25

@@ -1,4 +1,7 @@
-# The paper's phase-1 setup: a 5 cm cube on a belt along -y from y = 0.4 at x = 0.6, 0.1 m/s, Panda arm.
+# A 5 cm cube on a conveyor belt along x = 0.6 m, at the paper's 0.1 m/s, grasped by the Panda.
+# dgrasp's setup: the object is seen from 0.7 m upstream (start_y null: flips with path.direction), the arm waits
+# 0.25 m above the belt, and the belt's known axis is used by fitting x as a constant (degree [0, 1]).
+# experiments/paper.yaml keeps the paper's own geometry (start 0.4 m, pre-grasp 0.5 m high) for a like-for-like run.
 name: linear
 seed: 0
 robot: panda
@@ -6,14 +9,17 @@ path:
   type: linear
   speed: 0.1
   x: 0.6
-  start_y: 0.4
+  start_distance: 0.7
   direction: -1
+arm:
+  hover: 0.25
 observer:
   type: ground_truth
-  rate_hz: 30
+  rate_hz: 60
   noise_std: 0.002
 predictor:
-  degree: 1
+  degree: [0, 1]
   omega: 0
+  converge_tol: 0.005
 evaluate:
   trials: 25

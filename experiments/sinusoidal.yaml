@@ -1,4 +1,5 @@
-# A cube on a carrier that moves along -y at 0.1 m/s while swaying in x: A = 0.08 m at 0.25 Hz.
+# A cube on a steering carrier plate: along -y at 0.1 m/s while swaying in x, A = 0.08 m at 0.25 Hz.
+# x is fitted as a constant plus one cos/sin pair at the configured ω = 2π·0.25, y as a line.
 name: sinusoidal
 seed: 0
 robot: panda
@@ -6,16 +7,21 @@ path:
   type: sinusoidal
   speed: 0.1
   x: 0.6
-  start_y: 0.4
+  start_distance: 0.6
+  ramp: 0.3
   direction: -1
   amplitude: 0.08
   frequency: 0.25
+arm:
+  hover: 0.25
 observer:
   type: ground_truth
-  rate_hz: 30
+  rate_hz: 60
   noise_std: 0.002
 predictor:
-  degree: 1
-  omega: auto
+  degree: [0, 1]
+  omega: path
+  oscillation: x
+  converge_tol: 0.005
 evaluate:
   trials: 25

@@ -4,12 +4,16 @@ seed: 7
 path:
   type: linear
   speed: 0.2
-  start_y: 0.3
+  start_distance: 0.5
+arm:
+  hover: 0.25
 observer:
+  rate_hz: 60
   noise_std: 0.001
 predictor:
-  degree: 1
+  degree: [0, 1]
   omega: 0
+  converge_tol: 0.005
 planner:
   horizon: 6
 evaluate:

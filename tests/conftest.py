@@ -16,3 +16,17 @@ def write_spec(tmp_path):
         return path
 
     return write
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _isolated_cache(tmp_path_factory):
+    """Auto-built t_pose tables go to a per-session folder, not the user's cache."""
+    import os
+
+    old = os.environ.get("DGRASP_CACHE")
+    os.environ["DGRASP_CACHE"] = str(tmp_path_factory.mktemp("dgrasp-cache"))
+    yield
+    if old is None:
+        os.environ.pop("DGRASP_CACHE", None)
+    else:
+        os.environ["DGRASP_CACHE"] = old

@@ -49,9 +49,7 @@ def test_bad_spec_exits_2_with_one_line_and_writes_nothing(tmp_path, case, comma
 
 def test_missing_file_and_directory(tmp_path):
     out = tmp_path / "out"
-    assert_bad_input(
-        runner.invoke(app, ["evaluate", str(tmp_path / "nope.yaml"), "--out", str(out)]), "no such file"
-    )
+    assert_bad_input(runner.invoke(app, ["evaluate", str(tmp_path / "nope.yaml"), "--out", str(out)]), "no such file")
     assert_bad_input(runner.invoke(app, ["evaluate", str(tmp_path), "--out", str(out)]), "is a directory")
     assert not out.exists()
 
@@ -99,3 +97,8 @@ def test_top_level_help_lists_every_command():
     assert result.exit_code == 0
     for name in ("sweep-tpose", "evaluate", "plot", "trace", "render"):
         assert name in result.output
+
+
+def test_plot_on_an_empty_folder_fails_cleanly(tmp_path):
+    assert_bad_input(runner.invoke(app, ["plot", str(tmp_path)]), str(tmp_path))
+    assert_bad_input(runner.invoke(app, ["plot", str(tmp_path / "missing")]), "missing")

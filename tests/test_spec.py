@@ -24,7 +24,7 @@ def test_shipped_specs_load(name):
 def test_defaults_are_the_papers_phase_one_setup():
     spec = ExperimentSpec()
     assert spec.robot == "panda"
-    assert (spec.path.type, spec.path.x, spec.path.start_y, spec.path.direction) == ("linear", 0.6, 0.4, -1)
+    assert (spec.path.type, spec.path.x, spec.path.y0, spec.path.direction) == ("linear", 0.6, 0.4, -1)
     assert spec.path.speed == 0.1
     assert spec.object.size == 0.05
     assert spec.arm.hover == 0.5
@@ -42,7 +42,9 @@ def test_defaults_are_the_papers_phase_one_setup():
         ("predictor: {lam: 1.5}", "predictor.lam", "less than or equal to 1"),
         ("path: {speed: fast}", "path.speed", "valid number"),
         ("path: {speed: '0.1'}", "path.speed", "valid number"),
-        ("predictor: {degree: 1.5}", "predictor.degree", "valid integer"),
+        ("predictor: {degree: 1.5}", "predictor.degree", "integer 0–4"),
+        ("predictor: {omega: fast}", "predictor.omega", ""),
+        ("predictor: {omega: -1}", "predictor.omega", ""),
         ("planner: {k: 0}", "planner.k", "greater than or equal to 1"),
         ("path: {type: circular, radius: -1}", "path.radius", "greater than"),
         ("path: {type: circular, center: [0.6]}", "path.center", ""),

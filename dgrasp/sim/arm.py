@@ -221,6 +221,12 @@ class Arm:
             self.client.resetJointState(self.body, j, width, 0.0)
         self.hold_q, self.motion, self.finger_target = q.copy(), None, width
 
+    def link_name(self, index: int) -> str:
+        """A link's name from its index (-1 is the base)."""
+        if index == -1:
+            return "base"
+        return next((name for name, i in self.links.items() if i == index), str(index))
+
     def q(self) -> np.ndarray:
         return np.array([s[0] for s in self.client.getJointStates(self.body, self.arm)])
 

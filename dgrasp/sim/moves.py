@@ -84,9 +84,11 @@ def grasp_height(spec: ExperimentSpec) -> float:
     return spec.scene.belt_height + spec.object.size / 2
 
 
-def plan_transfer(arm: Arm, ik: IKSolver, q_start, xyz, yaw: float, timeout: float | None = None) -> MovePlan:
+def plan_transfer(
+    arm: Arm, ik: IKSolver, q_start, xyz, yaw: float, timeout: float | None = None, both_yaws: bool = True
+) -> MovePlan:
     """A straight joint-space move from q_start to the grasp frame at xyz pointing down at yaw."""
-    result = ik.solve(xyz, yaw, np.asarray(q_start, dtype=float), timeout=timeout)
+    result = ik.solve(xyz, yaw, np.asarray(q_start, dtype=float), timeout=timeout, both_yaws=both_yaws)
     if not result.success:
         return MovePlan(
             None,

@@ -71,21 +71,26 @@ class LinearBelt(Carrier):
 
 
 class CarrierPlate(Carrier):
-    """A static plate moved along the path each step with its velocity set to the path velocity."""
+    """A static plate moved along the path each step, turned to the path's heading, with its linear and angular
+    velocity set to the path's: friction carries the object, whose faces stay aligned with its motion."""
 
-    def __init__(self, client: BulletClient, path: paths.Path, spec: ExperimentSpec, start_time: float):
-        self.client, self.path = client, path
+    def __init__(self, client: BulletClient, path: paths.Path, spec: ExperimentSpec, start_time: float, dt: float):
+        self.client, self.path, self.dt = client, path, dt
         self.z = spec.scene.belt_height / 2
         half = spec.object.size / 2 + PLATE_MARGIN
         x, y = path.position(start_time)
+        self.heading0 = float(path.heading(start_time))
         self.body = _box(client, [half, half, self.z], [x, y, self.z], mass=0.0, color=(0.2, 0.3, 0.6, 1))
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
 
     def update(self, t: float) -> None:
         x, y = self.path.position(t)
         vx, vy = self.path.velocity(t)
-        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], (0, 0, 0, 1))
-        self.client.resetBaseVelocity(self.body, [float(vx), float(vy), 0.0], [0.0, 0.0, 0.0])
+        h0, h1 = self.path.heading(t), self.path.heading(t + self.dt)
+        turn = math.remainder(float(h1 - h0), 2 * math.pi) / self.dt
+        quat = self.client.getQuaternionFromEuler([0.0, 0.0, float(h0) - self.heading0])
+        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], quat)
+        self.client.resetBaseVelocity(self.body, [float(vx), float(vy), 0.0], [0.0, 0.0, turn])
 
 
 class Turntable(Carrier):
@@ -152,7 +157,7 @@ class World:
         elif spec.path.type == "circular":
             self.carrier = Turntable(c, self.path, spec)
         else:
-            self.carrier = CarrierPlate(c, self.path, spec, self.t)
+            self.carrier = CarrierPlate(c, self.path, spec, self.t, self.dt)
         self.surface_z = spec.scene.belt_height
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
@@ -216,9 +221,13 @@ class World:
             return self.client.getContactPoints(a, b)
         return self.client.getContactPoints(a, b, link_a)
 
-    def arm_touches(self, body: int) -> bool:
-        """Whether any arm link touches `body` now."""
-        return len(self.client.getContactPoints(self.arm.body, body)) > 0
+    def arm_touches(self, body: int) -> str:
+        """The name of an arm link touching `body` now, or "" when none does."""
+        contacts = self.client.getContactPoints(self.arm.body, body)
+        if not contacts:
+            return ""
+        link = contacts[0][3]
+        return self.arm.link_name(link)
 
     def save(self) -> int:
         return self.client.saveState()

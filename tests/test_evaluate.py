@@ -1,0 +1,165 @@
+"""`dgrasp evaluate`: files per the contract, determinism across runs and workers, grids, resume, crashes."""
+
+import json
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from dgrasp import evaluate
+from dgrasp.cli import app
+from dgrasp.spec import load_spec
+from dgrasp.trial import WALL_CLOCK_COLUMNS
+from tests.conftest import EXPERIMENTS
+
+pytestmark = pytest.mark.sim
+runner = CliRunner()
+SMOKE = str(EXPERIMENTS / "smoke.yaml")
+
+TRIAL_COLUMNS = [
+    "trial",
+    "seed",
+    "path",
+    "speed",
+    "success",
+    "failure_reason",
+    "grasp_time",
+    "t_intercept",
+    "intercept_x",
+    "intercept_y",
+    "pred_error",
+    "plan_wall_s",
+]
+SUMMARY_COLUMNS = [
+    "path",
+    "speed",
+    "trials",
+    "successes",
+    "success_rate",
+    "grasp_time_mean",
+    "grasp_time_std",
+    "pred_error_mean",
+]
+
+
+def run(args):
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return result
+
+
+def stable(frame):
+    return frame.drop(columns=[c for c in WALL_CLOCK_COLUMNS if c in frame.columns])
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    result = run(["evaluate", SMOKE, "--out", str(out), "--workers", "1"])
+    return out, result
+
+
+def test_writes_the_contract_files(serial):
+    out, result = serial
+    trials = pd.read_csv(out / "trials.csv")
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(trials["trial"]) == [0, 1, 2]
+    assert set(TRIAL_COLUMNS) <= set(trials.columns)
+    assert set(SUMMARY_COLUMNS) <= set(summary.columns)
+    assert summary.loc[0, "trials"] == 3 and summary.loc[0, "successes"] == trials["success"].sum()
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "ok" and info["seed"] == 7
+    assert load_spec(out / "spec.yaml") == load_spec(SMOKE)
+    assert "success_rate" in result.output  # the summary table on stdout
+    assert "pybullet build time" not in result.output
+    assert len((out / "trials.jsonl").read_text().splitlines()) == 3
+
+
+def test_workers_do_not_change_the_results(serial, tmp_path):
+    out, _ = serial
+    run(["evaluate", SMOKE, "--out", str(tmp_path), "--workers", "2"])
+    a, b = pd.read_csv(out / "trials.csv"), pd.read_csv(tmp_path / "trials.csv")
+    pd.testing.assert_frame_equal(stable(a), stable(b))
+
+
+def test_trial_alone_equals_trial_in_a_batch(serial):
+    from dgrasp.trial import run_trial
+
+    out, _ = serial
+    batch = pd.read_csv(out / "trials.csv")
+    import io
+
+    alone = pd.read_csv(io.StringIO(pd.DataFrame([run_trial(load_spec(SMOKE), 2).row()]).to_csv(index=False)))
+    row = batch[batch["trial"] == 2].drop(columns=["point"]).reset_index(drop=True)
+    cols = [c for c in alone.columns if c not in WALL_CLOCK_COLUMNS and c != "detail"]
+    pd.testing.assert_frame_equal(row[cols], alone[cols], check_dtype=False)
+
+
+def test_grid_gives_one_summary_row_per_point(tmp_path):
+    run(
+        [
+            "evaluate",
+            SMOKE,
+            "--out",
+            str(tmp_path),
+            "--trials",
+            "1",
+            "--grid",
+            "path.speed=0.1,0.2",
+            "--grid",
+            "predictor.lam=0.98,1.0",
+        ]
+    )
+    summary = pd.read_csv(tmp_path / "summary.csv")
+    assert len(summary) == 4
+    assert list(summary["path.speed"]) == [0.1, 0.1, 0.2, 0.2]
+    assert list(summary["predictor.lam"]) == [0.98, 1.0, 0.98, 1.0]
+    assert len(pd.read_csv(tmp_path / "trials.csv")) == 4
+
+
+def test_resume_skips_finished_trials_and_tolerates_a_torn_line(serial, tmp_path):
+    out, _ = serial
+    lines = (out / "trials.jsonl").read_text().splitlines()
+    (tmp_path / "trials.jsonl").write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])
+    run(["evaluate", SMOKE, "--out", str(tmp_path), "--resume", "--workers", "1"])
+    journal = [json.loads(x) for x in (tmp_path / "trials.jsonl").read_text().splitlines()]
+    assert sorted(r["trial"] for r in journal) == [0, 1, 2]
+    pd.testing.assert_frame_equal(stable(pd.read_csv(out / "trials.csv")), stable(pd.read_csv(tmp_path / "trials.csv")))
+
+
+_REAL_TRIAL_JOB = evaluate._trial_job
+
+
+def crash_on_trial_one(spec_json, trial):
+    """A trial job whose worker process dies on trial 1 (module level, so the pool can pickle it)."""
+    import os
+
+    if trial == 1:
+        os._exit(9)
+    return _REAL_TRIAL_JOB(spec_json, trial)
+
+
+def test_a_crashing_trial_is_recorded_and_the_batch_completes(tmp_path, monkeypatch):
+    monkeypatch.setattr(evaluate, "_trial_job", crash_on_trial_one)
+    run(["evaluate", SMOKE, "--out", str(tmp_path), "--workers", "2"])
+    trials = pd.read_csv(tmp_path / "trials.csv")
+    assert list(trials["trial"]) == [0, 1, 2]
+    assert trials.loc[1, "failure_reason"] == "crash" and not trials.loc[1, "success"]
+    assert trials.loc[0, "success"] and trials.loc[2, "success"]
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--set", "path.type=spiral"], "path.type"),
+        (["--set", "path.x=1.5"], "outside the table"),
+        (["--set", "scene.table_x=[-0.3, 2.0]", "--set", "path.x=1.5"], "never comes within"),
+        (["--grid", "path.speed=0.1,-1"], "path.speed"),
+    ],
+)
+def test_bad_input_is_refused_before_any_trial(tmp_path, args, fragment):
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["evaluate", SMOKE, "--out", str(out), *args])
+    assert result.exit_code == 2, result.output
+    assert fragment in result.stderr and "Traceback" not in result.output
+    assert not out.exists()

@@ -1,0 +1,120 @@
+"""The interception planner, without a simulator: fake reach solvers and an exact linear prediction."""
+
+import numpy as np
+import pytest
+
+from dgrasp.intercept import ComputeModel, InterceptPlanner, Reach, arrival_time, path_headings
+
+
+def line(ts):
+    ts = np.asarray(ts, dtype=float)
+    return np.stack([np.full_like(ts, 0.6), 0.4 - 0.1 * ts], axis=-1)
+
+
+def planner(reach, tpose=lambda y: np.full(np.shape(y), 1.0), k=4, spacing=0.02, mode="model", margin=0.05):
+    return InterceptPlanner(
+        t_pose=tpose,
+        t_gripper=0.3,
+        horizon=10.0,
+        dt=0.01,
+        k=k,
+        spacing=spacing,
+        margin=margin,
+        reach=reach,
+        compute=ComputeModel(mode, plan_call_s=0.005, ik_call_s=0.002, solvers=2),
+    )
+
+
+def always(duration=1.0):
+    calls = []
+
+    def reach(xy, yaw):
+        calls.append((tuple(xy), yaw))
+        return Reach(True, duration, "", 0.001, payload=tuple(xy))
+
+    reach.calls = calls
+    return reach
+
+
+def test_earliest_point_with_time_left_is_chosen():
+    reach = always(1.0)
+    plan = planner(reach).plan(now=0.5, predict=line)
+    # time left = t - (now + compute + t_pose + t_gripper) > margin
+    compute = 0.005 + 0.002 * 2  # one pass, 4 calls on 2 solvers
+    earliest = 0.5 + compute + 1.0 + 0.3 + 0.05
+    assert plan.ok
+    assert plan.chosen.t == pytest.approx(np.ceil(earliest / 0.01 - 1e-9) * 0.01, abs=0.011)
+    assert plan.chosen.t > earliest
+    assert plan.compute_s == pytest.approx(compute)
+    assert plan.ik_calls == 4 and len(reach.calls) == 4
+    assert plan.payload == plan.chosen.xy
+
+
+def test_candidates_are_spaced_along_the_prediction():
+    plan = planner(always(), k=5, spacing=0.03).plan(0.0, line)
+    ys = [c.xy[1] for c in plan.candidates]
+    assert len(ys) == 5
+    assert np.all(np.diff(ys) <= -0.03 + 1e-9)
+    assert all(c.yaw == pytest.approx(-np.pi / 2) for c in plan.candidates)
+
+
+def test_unreachable_candidates_are_skipped():
+    def reach(xy, yaw):
+        ok = xy[1] < 0.2
+        return Reach(ok, 1.0 if ok else float("nan"), "" if ok else "unreachable", 0.001, payload=None)
+
+    plan = planner(reach, k=16, spacing=0.01).plan(0.0, line)
+    assert plan.ok and plan.chosen.xy[1] < 0.2
+    assert any(not c.feasible and c.reason == "unreachable" for c in plan.candidates)
+
+
+def test_a_slower_planned_move_than_the_table_is_caught_and_learnt():
+    slow = always(1.5)  # the planned move takes 0.5 s longer than the table says
+    p = planner(slow, k=2, spacing=0.005)
+    first = p.plan(0.0, line)
+    assert not first.ok and all(c.reason == "arrives too late" for c in first.candidates)
+    assert p.bias > 0.4
+    second = p.plan(0.0, line)
+    assert second.ok and second.chosen.time_left > 0.05
+
+
+def test_no_feasible_point_within_reach():
+    plan = planner(always(), tpose=lambda y: np.full(np.shape(y), np.nan)).plan(0.0, line)
+    assert not plan.ok and plan.reason == "prediction never within reach"
+
+
+def test_horizon_reached():
+    plan = planner(always()).plan(20.0, line)
+    assert not plan.ok and plan.reason == "horizon reached"
+
+
+def test_measured_compute_charges_the_slowest_solve_of_each_batch():
+    model = ComputeModel("measured", plan_call_s=1.0, ik_call_s=1.0, solvers=2)
+    assert model.charge(0.01, [0.001, 0.003, 0.002]) == pytest.approx(0.01 + 0.003 + 0.002)
+    model = ComputeModel("model", plan_call_s=0.005, ik_call_s=0.002, solvers=2)
+    assert model.charge(123.0, [9.0, 9.0, 9.0]) == pytest.approx(0.005 + 2 * 0.002)
+
+
+def test_arrival_time_on_a_line_is_exact():
+    assert arrival_time(line, (0.6, 0.25), t_guess=1.2, window=0.5, dt=0.01) == pytest.approx(1.5, abs=1e-6)
+    assert arrival_time(line, (0.6, 0.2537), t_guess=1.2, window=0.5, dt=0.01) == pytest.approx(1.463, abs=1e-6)
+
+
+def test_headings_follow_the_path():
+    t = np.linspace(0, 2 * np.pi, 400)
+    circle = np.stack([np.cos(t), np.sin(t)], axis=-1)
+    h = path_headings(circle)
+    expected = t + np.pi / 2
+    assert np.allclose(np.angle(np.exp(1j * (h - expected)))[1:-1], 0, atol=1e-3)
+
+
+def test_a_straight_approach_passes_between_the_fingers_and_a_crossing_one_is_blocked():
+    p = planner(always())
+    p.object_size, p.opening = 0.05, 0.08
+    T = np.arange(0.0, 3.0, 0.01)
+    straight = line(T)
+    h = path_headings(straight)
+    assert not p._blocked(200, T, straight, h, arrive=1.5)
+    # a path that swings across the corridor just before the point runs into a finger
+    swing = straight + np.stack([0.3 * np.clip(2.0 - T, 0, None) ** 2, np.zeros_like(T)], axis=-1)
+    assert p._blocked(200, T, swing, path_headings(swing), arrive=1.5)

@@ -1,0 +1,61 @@
+"""One dynamic trial end to end: a moving cube grasped by physics alone; determinism; failures as results."""
+
+import math
+
+import pytest
+
+from dgrasp.spec import load_spec, with_overrides
+from dgrasp.trial import WALL_CLOCK_COLUMNS, run_trial
+from tests.conftest import EXPERIMENTS
+
+pytestmark = pytest.mark.sim
+
+
+@pytest.fixture(scope="module")
+def smoke():
+    return load_spec(EXPERIMENTS / "smoke.yaml")
+
+
+def comparable(row):
+    return {
+        k: v for k, v in row.items() if k not in WALL_CLOCK_COLUMNS and not (isinstance(v, float) and math.isnan(v))
+    }
+
+
+def test_a_moving_cube_is_grasped_and_lifted(smoke):
+    result = run_trial(smoke, 0)
+    assert result.success, result.detail
+    assert result.failure_reason == ""
+    assert 0 < result.t_converged < result.t_intercept < result.grasp_time < smoke.planner.horizon
+    assert result.pred_error < 0.01
+    assert abs(result.close_offset) < 0.02 and result.lateral_error < 0.005
+    assert result.observations > smoke.predictor.min_observations
+    assert result.ik_feasible >= 1 and result.compute_charged_s > 0
+
+
+def test_same_seed_same_trial_and_trials_differ(smoke):
+    a, b = run_trial(smoke, 1), run_trial(smoke, 1)
+    assert comparable(a.row()) == comparable(b.row())
+    c = run_trial(smoke, 2)
+    assert c.start_offset != a.start_offset
+
+
+def test_no_feasible_intercept_is_a_result_not_an_exception(smoke):
+    spec = with_overrides(smoke, ["planner.horizon=0.5"])
+    result = run_trial(spec, 0)
+    assert not result.success and result.failure_reason == "no_feasible_intercept"
+    assert math.isnan(result.grasp_time)
+
+
+def test_measured_compute_time_runs_and_charges_wall_time(smoke):
+    spec = with_overrides(smoke, ["planner.compute_time=measured"])
+    result = run_trial(spec, 0)
+    assert result.success, result.detail
+    assert 0 < result.compute_charged_s < 0.5
+
+
+@pytest.mark.parametrize("kind", ["circular", "sinusoidal"])
+def test_circle_and_sinusoid_grasps(kind):
+    spec = with_overrides(load_spec(EXPERIMENTS / f"{kind}.yaml"), ["path.speed=0.2"])
+    result = run_trial(spec, 0)
+    assert result.success, (result.failure_reason, result.detail)
