@@ -23,7 +23,7 @@ import pandas as pd
 
 from dgrasp import runner
 from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text
-from dgrasp.spec import ExperimentSpec, SpecError, parse_yaml, with_overrides
+from dgrasp.spec import ExperimentSpec, SpecError, check_optional_extras, parse_yaml, with_overrides
 
 BACKENDS = ("local", "dask")
 REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
@@ -60,7 +60,9 @@ def grid_points(spec: ExperimentSpec, grid: Sequence[str]) -> list[GridPoint]:
         assignments = {key: value for (key, _), value in zip(axes, combo, strict=True)}
         text = [f"{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in assignments.items()]
         source = "--grid " + " ".join(text) if text else "spec"
-        points.append(GridPoint(with_overrides(spec, text, source=source) if text else spec, assignments))
+        point = with_overrides(spec, text, source=source) if text else spec
+        check_optional_extras(point, source)
+        points.append(GridPoint(point, assignments))
     return points
 
 

@@ -195,6 +195,9 @@ class PlannerSpec(_Section):
         0.02, description="Distance between consecutive candidates along the predicted path (m)."
     )
     ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(0.05, description="IK time limit per candidate, m (s).")
+    ik_solver: Literal["pybullet", "trac_ik"] = Field(
+        "pybullet", description="IK solver: PyBullet's, or TRAC-IK (optional extra .[tracik]); both verified by FK."
+    )
     ik_solvers: Annotated[Int, Field(ge=1, le=64)] = Field(
         4,
         description="Kinematic solvers in the IK pool; candidates are solved in batches of this size.",
@@ -496,7 +499,9 @@ def load_spec(path: str | Path, overrides: Sequence[str] = ()) -> ExperimentSpec
     for assignment in overrides:
         data = apply_override(data, assignment)
     source = str(path) if not overrides else f"{path} (with --set)"
-    return validate_spec(data, source)
+    spec = validate_spec(data, source)
+    check_optional_extras(spec, source)
+    return spec
 
 
 def spec_to_yaml(spec: ExperimentSpec) -> str:
@@ -520,6 +525,14 @@ def with_overrides(spec: ExperimentSpec, assignments: Sequence[str], source: str
     for assignment in assignments:
         data = apply_override(data, assignment)
     return validate_spec(data, source)
+
+
+def check_optional_extras(spec: ExperimentSpec, source: str) -> None:
+    """A spec that asks for an optional extra that is not installed is bad input (SpecError)."""
+    import importlib.util
+
+    if spec.planner.ik_solver == "trac_ik" and importlib.util.find_spec("pytracik") is None:
+        raise SpecError(source, "planner.ik_solver", 'trac_ik needs the optional extra: pip install -e ".[tracik]"')
 
 
 def reference() -> list[dict]:

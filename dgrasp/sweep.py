@@ -65,6 +65,7 @@ def table_key(spec: ExperimentSpec) -> dict:
         "velocity_scale": spec.arm.velocity_scale,
         "acceleration_scale": spec.arm.acceleration_scale,
         "ik_tol": spec.arm.ik_tol,
+        "ik_solver": spec.planner.ik_solver,
         "yaw": round(float(sweep_yaw(spec)), 9),
     }
 

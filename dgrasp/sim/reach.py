@@ -6,8 +6,8 @@ import numpy as np
 
 from dgrasp import paths
 from dgrasp.sim import moves
-from dgrasp.sim.arm import IKSolver
 from dgrasp.sim.robots import robot_model
+from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
 
 SAMPLE_DT = 0.1  # s between path samples
@@ -21,7 +21,7 @@ def path_reach(spec: ExperimentSpec) -> tuple[bool, str]:
     headings = path.heading(ts)
     (x0, x1), (y0, y1) = spec.scene.table_x, spec.scene.table_y
     model = robot_model(spec.robot, spec.arm.torso_height)
-    ik = IKSolver(model, tol=spec.arm.ik_tol)
+    ik = make_ik_solver(spec.planner.ik_solver, model, tol=spec.arm.ik_tol)
     try:
         seed = np.asarray(model.ready)
         z_grasp = moves.grasp_height(spec)

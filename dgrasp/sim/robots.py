@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import os
+import tempfile
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pybullet_data
+
+from dgrasp.sim import fetch_urdf
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 
@@ -32,6 +36,7 @@ class RobotModel:
     finger_travel: float  # per finger, open (m)
     base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
     finger_axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    finger_footprint: tuple[float, float] = (0.03, 0.012)  # one finger seen from above: along, across (m)
     fixed_joints: tuple[tuple[str, float], ...] = ()
     position_gain: float = 0.3
     velocity_gain: float = 1.0
@@ -58,20 +63,66 @@ PANDA = RobotModel(
     a_max=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
     arm_force=(87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0),
     finger_travel=0.04,
+    finger_footprint=(0.029, 0.034),  # measured: the finger's collision hull, 2.9 cm along, 3.4 cm thick
     # Closer to the belt than the pre-grasp's 0.6 m: the Panda then reaches y = ±0.4 at the paper's 0.5 m hover.
     base_xyz=(0.2, 0.0, 0.0),
 )
 
-ROBOTS = {"panda": PANDA}
+FETCH_TABLE_HEIGHT = 0.38  # floor to table top (m) of the Fetch's placement; see docs/fetch.md
+
+FETCH = RobotModel(
+    name="fetch",
+    # Written for dgrasp by dgrasp/sim/fetch_urdf.py from the Fetch arm's published kinematics, torso fixed at 0;
+    # robot_model() swaps in a variant for another torso height.
+    urdf="fetch.urdf",
+    arm_joints=tuple(j.name for j in fetch_urdf.ARM_JOINTS),
+    finger_joints=("r_gripper_finger_joint", "l_gripper_finger_joint"),
+    ee_link="grasp",
+    # A pre-grasp posture above (0.6, 0, 0.5) at torso 0, elbow out to the side, kept clear of the joint limits; the
+    # IK seed of the pre-grasp solve.
+    ready=(-0.866, -1.039, 1.827, 1.371, -0.539, 1.872, -0.747),
+    # The URDF velocity limits (the arm's controllers); fetch_moveit_config caps some lower (docs/fetch.md).
+    v_max=tuple(j.velocity for j in fetch_urdf.ARM_JOINTS),
+    # fetch_moveit_config/config/joint_limits.yaml (Fetch Robotics' MoveIt configuration) max_acceleration.
+    a_max=(1.5, 1.0, 1.5, 1.5, 1.5, 2.5, 2.5),
+    arm_force=tuple(j.effort for j in fetch_urdf.ARM_JOINTS),
+    finger_travel=fetch_urdf.FINGER_TRAVEL,
+    # The base stands on the floor, FETCH_TABLE_HEIGHT below the table top, with the shoulder pan axis at x = 0.2026:
+    # the belt at x = 0.6 is then reachable for y in [-0.4, 0.4] from the 0.5 m hover down to the grasp height over
+    # the whole torso range.
+    base_xyz=(0.17, 0.0, -FETCH_TABLE_HEIGHT),
+)
+
+ROBOTS = {"panda": PANDA, "fetch": FETCH}
 
 
 def robot_model(name: str, torso_height: float = 0.0) -> RobotModel:
-    """The RobotModel for a spec's `robot` key."""
+    """The RobotModel for a spec's `robot` key; `torso_height` (m) is the Fetch's fixed torso lift."""
     try:
         model = ROBOTS[name]
     except KeyError:
         raise ValueError(f"robot {name!r} is not available; available: {', '.join(ROBOTS)}") from None
+    if name == "fetch" and torso_height != 0.0:
+        model = replace(model, urdf=str(fetch_variant(torso_height)))
     return model
+
+
+def fetch_variant(torso_height: float) -> Path:
+    """The Fetch URDF with the torso fixed at `torso_height` (m), generated once into dgrasp's cache folder
+    ($DGRASP_CACHE, else ~/.cache/dgrasp, as for t_pose tables; the temporary folder if neither is writable)."""
+    text = fetch_urdf.fetch_urdf(torso_height)
+    name = f"fetch_torso_{torso_height:.6f}.urdf"
+    root = os.environ.get("DGRASP_CACHE")
+    folders = [Path(root) if root else Path.home() / ".cache" / "dgrasp", Path(tempfile.gettempdir()) / "dgrasp"]
+    for folder in folders:
+        path = folder / "urdf" / name
+        try:
+            if not (path.exists() and path.read_text() == text):
+                fetch_urdf.write(path, torso_height)
+            return path
+        except OSError:
+            continue
+    raise OSError(f"cannot write the Fetch URDF for torso_height {torso_height} to any of {folders}")
 
 
 def down_quaternion(yaw: float) -> tuple[float, float, float, float]:

@@ -7,7 +7,7 @@ import functools
 import numpy as np
 
 from dgrasp.sim import moves
-from dgrasp.sim.arm import IKSolver
+from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.sim.world import World
 from dgrasp.spec import ExperimentSpec
 
@@ -24,7 +24,7 @@ class SweepContext:
 
         self.spec = spec
         self.world = World(spec, with_object=False)
-        self.ik = IKSolver(self.world.model, tol=spec.arm.ik_tol)
+        self.ik = make_ik_solver(spec.planner.ik_solver, self.world.model, tol=spec.arm.ik_tol)
         self.yaw = sweep_yaw(spec)
         self.z_grasp = moves.grasp_height(spec)
         px, py = spec.arm.pregrasp

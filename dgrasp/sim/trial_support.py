@@ -6,8 +6,9 @@ import numpy as np
 
 from dgrasp.intercept import ComputeModel, InterceptPlanner, Reach
 from dgrasp.sim import moves
-from dgrasp.sim.arm import Arm, IKSolver, new_client
+from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.robots import robot_model
+from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
 from dgrasp.timing import TPoseTable
 
@@ -22,7 +23,10 @@ class TrialResources:
     def __init__(self, spec: ExperimentSpec, table: TPoseTable):
         self.spec, self.table = spec, table
         self.model = robot_model(spec.robot, spec.arm.torso_height)
-        self.pool = [IKSolver(self.model, tol=spec.arm.ik_tol) for _ in range(spec.planner.ik_solvers)]
+        self.pool = [
+            make_ik_solver(spec.planner.ik_solver, self.model, tol=spec.arm.ik_tol)
+            for _ in range(spec.planner.ik_solvers)
+        ]
         self.ik = self.pool[0]
         self._client = new_client()
         self.planning_arm = Arm(self._client, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale)
