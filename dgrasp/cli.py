@@ -50,9 +50,7 @@ app = typer.Typer(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-SpecArg = Annotated[
-    Path, typer.Argument(help="Experiment spec (YAML); see README for every key.", show_default=False)
-]
+SpecArg = Annotated[Path, typer.Argument(help="Experiment spec (YAML); see README for every key.", show_default=False)]
 SetOpt = Annotated[
     list[str] | None,
     typer.Option(
@@ -111,9 +109,7 @@ def _engine(name: str):
     except ModuleNotFoundError as exc:
         if exc.name != f"dgrasp.{name}":
             raise
-        raise fail(
-            f"dgrasp: inputs are valid, but the {name} engine (dgrasp/{name}.py) is not built yet", 1
-        ) from None
+        raise fail(f"dgrasp: inputs are valid, but the {name} engine (dgrasp/{name}.py) is not built yet", 1) from None
 
 
 def _load(spec_path: Path, overrides: Sequence[str] | None) -> ExperimentSpec:
@@ -159,21 +155,15 @@ def evaluate_cmd(
     spec: SpecArg,
     trials: Annotated[
         int | None,
-        typer.Option(
-            min=1, max=100000, help="Trials per setting (default: evaluate.trials).", show_default=False
-        ),
+        typer.Option(min=1, max=100000, help="Trials per setting (default: evaluate.trials).", show_default=False),
     ] = None,
     workers: WorkersOpt = None,
-    backend: Annotated[
-        Backend, typer.Option(help="Where trials run: local (process pool) or dask.")
-    ] = Backend.local,
+    backend: Annotated[Backend, typer.Option(help="Where trials run: local (process pool) or dask.")] = Backend.local,
     scheduler: Annotated[
         str | None, typer.Option(help="Dask scheduler address (default: a LocalCluster).", show_default=False)
     ] = None,
     out: OutOpt = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Skip trials already finished in DIR/trials.jsonl.")
-    ] = False,
+    resume: Annotated[bool, typer.Option("--resume", help="Skip trials already finished in DIR/trials.jsonl.")] = False,
     grid: Annotated[
         list[str] | None,
         typer.Option(
@@ -209,9 +199,7 @@ def evaluate_cmd(
         argv=sys.argv,
     )
     if result.interrupted:
-        typer.echo(
-            f"interrupted; finished trials are kept. Resume with:\n  {result.resume_command}", err=True
-        )
+        typer.echo(f"interrupted; finished trials are kept. Resume with:\n  {result.resume_command}", err=True)
         raise typer.Exit(130)
     typer.echo(evaluate.summary_text(result.summary))
 

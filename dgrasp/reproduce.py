@@ -1,33 +1,86 @@
-"""`make reproduce`: regenerate results/ from experiments/ with the engines that exist."""
+"""`make reproduce`: regenerate results/ from experiments/ — the t_pose sweep, the evaluations, the figures and
+results/README.md. Every study here is an ordinary run folder, the same as the CLI would write.
+"""
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
-STEPS = [
-    ("t_pose sweep", "sweep"),
-    ("evaluations", "evaluate"),
-    ("figures", "plots"),
-]
+from dgrasp import evaluate, plots, report, sweep
+from dgrasp.spec import load_spec
+
+EXPERIMENTS = Path("experiments")
+RESULTS = Path("results")
+SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
+
+
+@dataclass(frozen=True)
+class Study:
+    """One evaluation: a spec, grid options, and the run folder under results/."""
+
+    spec: str
+    out: str
+    grid: tuple[str, ...] = ()
+    sets: tuple[str, ...] = field(default_factory=tuple)
+    trials: int = 25
+
+
+STUDIES = (
+    Study("paper.yaml", "paper"),
+    Study("paper.yaml", "fetch-paper", (), ("robot=fetch",)),
+    Study("linear.yaml", "linear", (SPEEDS, "path.direction=-1,1")),
+    Study("circular.yaml", "circular", (SPEEDS,)),
+    Study("sinusoidal.yaml", "sinusoidal", (SPEEDS,)),
+    Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),
+    Study("linear.yaml", "ablations/k", ("planner.k=1,4,16",), ("path.speed=0.3",)),
+    Study("linear.yaml", "ablations/noise", ("observer.noise_std=0,0.002,0.005",), ("path.speed=0.3",)),
+    Study("circular.yaml", "ablations/omega", ("predictor.omega=path,auto",), ("path.speed=0.2",)),
+)
+
+
+SWEEPS = (("tpose", ()), ("tpose-fetch", ("robot=fetch",)))
+
+
+def run_sweep(out: str, sets: tuple[str, ...], workers: int | None) -> None:
+    spec = load_spec(EXPERIMENTS / "tpose.yaml", sets)
+    ys = sweep.y_values(81, 0.4, -0.4, spec)
+    frame = sweep.run_to_folder(spec, ys, RESULTS / out, workers=workers)
+    print(f"\n{out}: {sweep.summary_text(frame)}", flush=True)
+
+
+def run_study(study: Study, workers: int | None) -> None:
+    spec = load_spec(EXPERIMENTS / study.spec, study.sets)
+    points = evaluate.grid_points(spec, study.grid)
+    evaluate.check_feasible(points, workers)
+    argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(RESULTS / study.out)]
+    argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
+    result = evaluate.run_to_folder(spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv)
+    print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
+
+
+def run_figures() -> None:
+    sources = plots.find_sources([RESULTS])
+    figures = RESULTS / "figures"
+    written = plots.plot_all(sources, figures)
+    report.write_results_readme(sources, figures, RESULTS / "README.md")
+    print(f"\n{len(written)} figure files in {figures}; {RESULTS / 'README.md'} written", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
-    parser.add_argument("--workers", type=int, default=None)
-    parser.parse_args(argv)
-    missing = []
-    for label, module in STEPS:
-        try:
-            importlib.import_module(f"dgrasp.{module}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"dgrasp.{module}":
-                raise
-            missing.append(f"{label} (dgrasp/{module}.py)")
-    if missing:
-        print("reproduce: not built yet: " + "; ".join(missing), file=sys.stderr)
-        return 1
+    parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    for out, sets in SWEEPS:
+        run_sweep(out, sets, args.workers)
+    for study in STUDIES:
+        run_study(study, args.workers)
+    run_figures()
+    print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
 
 

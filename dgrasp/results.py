@@ -61,9 +61,7 @@ def git_state(root: Path = PROJECT_ROOT) -> dict:
 
     def run(*args: str) -> str | None:
         try:
-            out = subprocess.run(
-                ["git", *args], cwd=root, capture_output=True, text=True, timeout=5, check=True
-            )
+            out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=5, check=True)
         except (OSError, subprocess.SubprocessError):
             return None
         return out.stdout.strip()

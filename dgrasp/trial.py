@@ -365,6 +365,8 @@ class _Trial:
     def close(self) -> None:
         self.t_end = self.world.t
         if self.example is not None:
+            bx, by, _ = self.world.model.base_xyz
+            self.example.append(("robot", 0.0, float(bx), float(by), ""))
             ts = np.arange(0.0, self.t_end, 0.02)
             self.example += [("truth", t, x, y, "") for t, (x, y) in zip(ts, self.world.path.position(ts), strict=True)]
         self.world.close()

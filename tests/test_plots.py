@@ -1,0 +1,230 @@
+import ast
+import shutil
+from pathlib import Path
+
+import pytest
+from matplotlib.collections import PolyCollection
+from matplotlib.container import BarContainer, ErrorbarContainer
+from matplotlib.figure import Figure
+
+from dgrasp import plots
+
+FIXTURES = Path(__file__).parent / "fixtures" / "plots"
+EXPECTED_STEMS = [
+    "fig4_tpose",
+    "fig5_offset",
+    "fig6_ik_time",
+    "fig7_grasp_time",
+    "pred_error_vs_horizon",
+    "success_vs_speed",
+    "failure_reasons",
+    "trial_topdown_linear",
+]
+
+
+@pytest.fixture(scope="module")
+def sources():
+    return plots.find_sources([FIXTURES])
+
+
+@pytest.fixture(scope="module")
+def tpose():
+    return plots.read_table(FIXTURES / "sweep" / "tpose.csv", "tpose")
+
+
+def data_lines(ax):
+    return [line for line in ax.lines if not (line.get_gid() or "").startswith("paper:")]
+
+
+def paper_line(ax, key):
+    (line,) = [line for line in ax.lines if line.get_gid() == f"paper:{key}"]
+    return line
+
+
+def legend_texts(ax):
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+# -- sources --------------------------------------------------------------------------------------------------
+
+
+def test_find_sources_labels_each_results_folder(sources):
+    by_label = {s.label: s for s in sources}
+    assert list(by_label) == ["circular", "linear", "sweep"]
+    assert by_label["sweep"].tpose is not None and by_label["sweep"].trials is None
+    assert by_label["sweep"].name == "tpose" and by_label["sweep"].display == "tpose (sweep)"
+    assert by_label["linear"].display == "linear"
+    assert by_label["linear"].examples["feasible"].dtype == bool
+    assert by_label["linear"].trials["success"].tolist() == [True, True, True, True, False, True]
+
+
+def test_find_sources_searches_subfolders(tmp_path):
+    shutil.copytree(FIXTURES / "linear", tmp_path / "results" / "linear" / "evaluate")
+    (found,) = plots.find_sources([tmp_path / "results"])
+    assert found.label == "linear/evaluate" and found.slug == "linear_evaluate"
+
+
+def test_find_sources_names_an_empty_folder(tmp_path):
+    empty = tmp_path / "empty"
+    (empty / "sub").mkdir(parents=True)
+    (empty / "spec.yaml").write_text("name: nothing\n")
+    with pytest.raises(plots.NoResultsError, match="empty: no results"):
+        plots.find_sources([empty])
+
+
+def test_find_sources_names_a_missing_folder(tmp_path):
+    with pytest.raises(plots.NoResultsError, match="nowhere: no such folder"):
+        plots.find_sources([tmp_path / "nowhere"])
+
+
+def test_find_sources_rejects_a_csv_without_its_columns(tmp_path):
+    (tmp_path / "trials.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(plots.NoResultsError, match="missing columns"):
+        plots.find_sources([tmp_path])
+
+
+def test_plots_and_report_import_no_simulator():
+    for name in ("plots.py", "report.py"):
+        tree = ast.parse((Path(plots.__file__).parent / name).read_text())
+        imported = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+        imported += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+        assert not [m for m in imported if m.startswith(("pybullet", "dgrasp.sim"))], name
+
+
+# -- the paper's figures --------------------------------------------------------------------------------------
+
+
+def test_fig4_tpose(tpose):
+    fig = plots.plot_tpose(tpose, "sweep")
+    assert isinstance(fig, Figure) and len(fig.axes) == 2
+    ax, twin = fig.axes
+    assert (ax.get_xlabel(), ax.get_ylabel(), twin.get_ylabel()) == ("iteration", "t_pose (s)", "y (m)")
+    assert ax.get_title().startswith("Fig. 4") and "sweep" in ax.get_title()
+    assert len(data_lines(ax)) == 2 and len(twin.lines) == 1
+    assert paper_line(ax, "t_pose_mean").get_ydata()[0] == pytest.approx(2.92)
+    assert len(legend_texts(ax)) == 4
+
+
+def test_fig5_offset(tpose):
+    fig = plots.plot_offset(tpose)
+    (ax,) = fig.axes
+    assert ax.get_ylabel() == "offset: actual − estimate (s)" and ax.get_title().startswith("Fig. 5")
+    assert len(data_lines(ax)) == 1
+    assert paper_line(ax, "offset_mean").get_ydata()[0] == pytest.approx(0.118)
+
+
+def test_fig6_ik_time(tpose):
+    fig = plots.plot_ik_time(tpose)
+    (ax,) = fig.axes
+    assert ax.get_ylabel() == "IK time per point (s)" and ax.get_title().startswith("Fig. 6")
+    assert [line.get_label().split(" (")[0] for line in data_lines(ax)] == ["sim, charged", "wall, measured"]
+    assert paper_line(ax, "ik_time").get_ydata()[0] == pytest.approx(0.094)
+
+
+def test_fig7_grasp_time_one_series_per_setting(sources):
+    trials = plots.combine(sources, "trials")
+    fig = plots.plot_grasp_time(trials[trials["path"] == "linear"])
+    (ax,) = fig.axes
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("trial", "grasp time (s)")
+    assert ax.get_title().startswith("Fig. 7")
+    assert [line.get_label().split(" (")[0] for line in data_lines(ax)] == ["linear 0.1 m/s", "linear 0.2 m/s"]
+    assert paper_line(ax, "grasp_time").get_ydata()[0] == pytest.approx(7.2)
+    assert paper_line(ax, "peer_grasp_time").get_ydata()[0] == pytest.approx(8.3)
+    assert len(ax.collections) == 1  # the one failed trial, marked at 0 s
+
+
+def test_fig7_uses_the_paper_setting_when_present(sources):
+    chosen, note = plots._fig7_trials(plots.combine(sources, "trials"))
+    assert set(chosen["setting"]) == {"linear 0.1 m/s"} and note == "linear 0.1 m/s"
+
+
+# -- ours -----------------------------------------------------------------------------------------------------
+
+
+def test_success_vs_speed_per_path_with_intervals_and_references(sources):
+    fig = plots.plot_success_vs_speed(plots.combine(sources, "summary"))
+    (ax,) = fig.axes
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("object speed (m/s)", "success rate")
+    assert "Wilson" in ax.get_title()
+    bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+    # only speed sweeps are drawn: the circular fixture has a single speed (it stays in the README table)
+    assert [c.get_label() for c in bars] == ["linear", "Akinola et al.: 0.87–0.93 at 0.05 m/s"]
+    star = paper_line(ax, "success")
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == (pytest.approx(0.1), pytest.approx(0.96))
+
+
+def test_pred_error_vs_horizon_mean_and_band(sources):
+    trials = plots.combine(sources, "trials")
+    fig = plots.plot_pred_error_vs_horizon(trials)
+    (ax,) = fig.axes
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("prediction horizon (s)", "prediction error (mm)")
+    assert len(ax.lines) == 3 and len([c for c in ax.collections if isinstance(c, PolyCollection)]) == 3
+    circular = ax.lines[0]
+    assert list(circular.get_xdata()) == [0.25, 0.5, 1.0, 2.0, 3.0]
+    assert circular.get_ydata()[0] == pytest.approx((4 + 6 + 10) / 3)  # mm
+    pooled = plots.plot_pred_error_vs_horizon(trials, by="family").axes[0]
+    assert [line.get_label() for line in pooled.lines] == ["circular (n=3)", "linear (n=6)"]
+
+
+def test_failure_reasons_stacked_counts(sources):
+    summary = plots.combine(sources, "summary")
+    counts = plots.failure_counts(summary)
+    assert list(counts.columns) == ["no_feasible_intercept", "missed"]
+    assert counts.to_dict("list") == {"no_feasible_intercept": [1, 0, 0], "missed": [1, 0, 1]}
+    (ax,) = plots.plot_failure_reasons(summary).axes
+    assert ax.get_ylabel() == "failed trials (count)" and ax.get_title() == "Failure reasons per setting"
+    assert len([c for c in ax.containers if isinstance(c, BarContainer)]) == 2
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["circular 0.1 m/s", "linear 0.1 m/s", "linear 0.2 m/s"]
+    assert [t.get_text() for t in ax.texts] == ["2/3", "0/3", "1/3"]
+
+
+def test_trial_topdown_marks_every_kind(sources):
+    examples = next(s for s in sources if s.label == "linear").examples
+    (ax,) = plots.plot_trial_topdown(examples, label="linear").axes
+    assert ax.get_aspect() == 1.0
+    assert ax.get_xlabel() == "x (m), away from the robot" and ax.get_ylabel() == "y (m), across"
+    assert [line.get_label() for line in ax.lines] == ["true path", "prediction at decision"]
+    assert [c.get_label() for c in ax.collections] == [
+        "observations (5)",
+        "feasible candidates (2)",
+        "infeasible candidates (1)",
+        "chosen intercept",
+        "object at grasp",
+        "gripper at grasp",
+        "robot base",
+    ]
+    assert [t.get_text() for t in ax.texts] == ["robot"]
+
+
+# -- plot_all and saving --------------------------------------------------------------------------------------
+
+
+def test_figure_plan_names(sources):
+    assert [stem for stem, _ in plots.figure_plan(sources)] == EXPECTED_STEMS
+
+
+def test_figure_plan_labels_several_sweeps(tmp_path):
+    shutil.copytree(FIXTURES / "sweep", tmp_path / "sweep")
+    both = plots.find_sources([FIXTURES / "sweep", tmp_path / "sweep"])
+    stems = [stem for stem, _ in plots.figure_plan(both)]
+    assert stems == [
+        f"fig{n}_{k}_{s}" for s in ("sweep", "sweep-2") for n, k in ((4, "tpose"), (5, "offset"), (6, "ik_time"))
+    ]
+
+
+def test_plot_all_writes_byte_identical_files_on_rerun(tmp_path):
+    (tmp_path / "run").mkdir()  # a summary alone: the two cheapest figures keep the suite fast
+    shutil.copy(FIXTURES / "circular" / "summary.csv", tmp_path / "run" / "summary.csv")
+    run = plots.find_sources([tmp_path / "run"])
+    first = plots.plot_all(run, tmp_path / "a")
+    expected = [
+        tmp_path / "a" / f"{stem}.{ext}" for stem in ("success_vs_speed", "failure_reasons") for ext in ("png", "pdf")
+    ]
+    assert first == expected and sorted((tmp_path / "a").iterdir()) == sorted(expected)
+    copies = [p.read_bytes() for p in first]
+    plots.plot_all(run, tmp_path / "b")
+    for path, data in zip(expected, copies, strict=True):
+        assert (tmp_path / "b" / path.name).read_bytes() == data, path.name
+    png, pdf = copies[0], copies[1]
+    assert png.startswith(b"\x89PNG") and b"Software" not in png
+    assert pdf.startswith(b"%PDF") and b"CreationDate" not in pdf and b"Producer" not in pdf
