@@ -112,6 +112,8 @@ def _failed_row(point: GridPoint, trial: int, reason: str, detail: str) -> dict:
         success=False,
         failure_reason=reason,
         observations=0,
+        frames=0,
+        frames_missed=0,
         plans=0,
         ik_candidates=0,
         ik_feasible=0,

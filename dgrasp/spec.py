@@ -142,6 +142,15 @@ class ObserverSpec(_Section):
     noise_std: Annotated[Num, Field(ge=0, le=0.05)] = Field(
         0.0, description="Gaussian noise on each observed coordinate (m, standard deviation)."
     )
+    camera: Literal["side", "head"] = Field("side", description="Camera preset of observer.type camera.")
+    eye: tuple[Num, Num, Num] | None = Field(None, description="Camera position (m); null: the preset's.")
+    target: tuple[Num, Num, Num] | None = Field(None, description="Point the camera looks at (m); null: the preset's.")
+    fov: Annotated[Num, Field(gt=5, lt=150)] = Field(60.0, description="Camera vertical field of view (degrees).")
+    width: Annotated[Int, Field(ge=32, le=1920)] = Field(320, description="Camera image width (px).")
+    height: Annotated[Int, Field(ge=24, le=1080)] = Field(240, description="Camera image height (px).")
+    frame_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.03, description="Sim time charged per camera frame under planner.compute_time: model (s)."
+    )
 
 
 class PredictorSpec(_Section):

@@ -60,6 +60,9 @@ class TrialResult:
     corrections: int
     start_offset: float
     omega: float
+    frames: int
+    frames_missed: int
+    obs_error_mean: float
     sim_s: float
     wall_s: float
     pred_err_h025: float = float("nan")
@@ -80,6 +83,16 @@ class TrialResult:
 WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s")
 
 
+@dataclass(frozen=True)
+class TrialView:
+    """What a recorder may see after each step: the phase (ramp, observing, thinking, moving, descending, waiting,
+    closing, lifting), and once decided, the chosen intercept (x, y) and the predicted path at the decision (N, 2)."""
+
+    phase: str
+    intercept: tuple[float, float] | None = None
+    predicted: np.ndarray | None = None
+
+
 def trial_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
     """The one random generator of trial `trial`: seeded from SeedSequence([seed, trial])."""
     return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]))
@@ -88,9 +101,10 @@ def trial_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
 def run_trial(spec: ExperimentSpec, trial: int, recorder=None, example: bool = False) -> TrialResult:
     """Run trial `trial` of `spec` from scratch. A failure is a result with a reason, never an exception.
 
-    `recorder`, if given, is called as recorder(world, phase) after every physics step (used for rendering; it
-    must not change the world). With `example`, the result carries the trial's geometry for the top-down plot
-    (rows of kind truth, observation, prediction, candidate, chosen, object, gripper).
+    `recorder`, if given, is called as recorder(world, view) after every physics step with a TrialView (phase,
+    decision); it is for rendering and must not change the world. With `example`, the result carries the trial's
+    geometry for the top-down plot (rows of kind truth, observation, prediction, candidate, chosen, object,
+    gripper).
     """
     from dgrasp.sim.world import WorldError
 
@@ -172,6 +186,7 @@ class _Trial:
             converge_std=p.converge_std,
         )
         self.observer = make_observer(spec, rng, self.world)
+        self.pending: list = []  # observations taken, not yet available (perception time charged)
         self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
 
     # -- stepping with bookkeeping --------------------------------------------------------------------------
@@ -180,17 +195,26 @@ class _Trial:
         self.world.step()
         t = self.world.t
         if self.recorder is not None:
-            self.recorder(self.world, self.phase)
-        if self.observer.due(t) and t >= 0:
+            self.recorder(self.world, self.view())
+        if self.observer.due(t) and t >= 0 and self.phase not in ("closing", "lifting"):
             obs = self.observer.observe(self.world)
             if obs is not None:
-                self.predictor.update(obs.t, obs.x, obs.y)
-                if self.example is not None:
-                    self.example.append(("observation", obs.t, obs.x, obs.y, ""))
+                self.pending.append(obs)
+        while self.pending and self.pending[0].ready <= t + 1e-9:
+            obs = self.pending.pop(0)
+            self.predictor.update(obs.t, obs.x, obs.y)
+            if self.example is not None:
+                self.example.append(("observation", obs.t, obs.x, obs.y, ""))
         if self.plan is not None and self.plan.chosen is not None:
             self._track_object(t)
         if t > self.spec.sim.max_sim_s:
             raise _Stop("timeout", f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
+
+    def view(self) -> TrialView:
+        plan = self.plan
+        if plan is None or plan.chosen is None:
+            return TrialView(self.phase)
+        return TrialView(self.phase, plan.chosen.xy, plan.predicted)
 
     def run_until(self, t_end: float, watch_collisions: bool = False) -> None:
         while self.world.t < t_end - 1e-9:
@@ -404,6 +428,7 @@ class _Trial:
             corrections=self.corrections,
             start_offset=self.offset,
             omega=float(omega) if omega is not None else nan,
+            **self.observer.stats(),
             sim_s=float(self.t_end),
             wall_s=wall,
             detail=self.detail,
