@@ -154,7 +154,7 @@ class _Trial:
         self.example: list | None = [] if example else None
         self.horizon_errors: dict[str, float] = {}
         self.res = resources(spec)
-        self.world = World(spec, start_offset=offset)
+        self.world = World(spec, start_offset=offset, visual=True if recorder is not None else None)
         self.phase = "ramp"
         self.failure = ""
         self.detail = ""

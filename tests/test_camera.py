@@ -15,7 +15,7 @@ from dgrasp.sim.world import World  # noqa: E402
 def sightings(preset, ys, arm_q=None):
     spec = ExperimentSpec()
     errors, missed = [], []
-    with World(spec) as world:
+    with World(spec, visual=True) as world:
         world.carrier.update = lambda t: None
         world.arm.reset(arm_q if arm_q is not None else world.model.ready)
         camera = Camera(world.client, PRESETS[preset])
@@ -42,7 +42,7 @@ def test_position_error_across_the_belt(preset):
 
 def test_an_occluded_or_absent_cube_gives_no_observation():
     spec = ExperimentSpec()
-    with World(spec) as world:
+    with World(spec, visual=True) as world:
         world.carrier.update = lambda t: None
         world.arm.reset(world.model.ready)
         camera = Camera(world.client, PRESETS["side"])

@@ -163,3 +163,47 @@ def test_bad_input_is_refused_before_any_trial(tmp_path, args, fragment):
     assert result.exit_code == 2, result.output
     assert fragment in result.stderr and "Traceback" not in result.output
     assert not out.exists()
+
+
+def test_dask_backend_matches_the_local_pool(serial, tmp_path):
+    pytest.importorskip("distributed")
+    out, _ = serial
+    run(["evaluate", SMOKE, "--out", str(tmp_path), "--backend", "dask", "--workers", "2"])
+    pd.testing.assert_frame_equal(stable(pd.read_csv(out / "trials.csv")), stable(pd.read_csv(tmp_path / "trials.csv")))
+
+
+def test_ctrl_c_keeps_finished_trials_and_resume_completes_the_run(tmp_path):
+    """SIGINT mid-run: exit 130, finished trials kept, the resume command printed; --resume then gives exactly the
+    trials of an uninterrupted run."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    trials = 16
+    base = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", str(trials), "--workers", "2"]
+    env = {**os.environ, "DGRASP_PROGRESS": "0"}
+    interrupted = tmp_path / "interrupted"
+    proc = subprocess.Popen(
+        [*base, "--out", str(interrupted)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    journal = interrupted / "trials.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not journal.exists() or len(journal.read_text().splitlines()) < 3):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (out, err)
+    assert "--resume" in err
+    kept = len(journal.read_text().splitlines())
+    assert 3 <= kept < trials
+    assert len(pd.read_csv(interrupted / "trials.csv")) == kept
+    assert json.loads((interrupted / "run.json").read_text())["status"] == "interrupted"
+    resumed = subprocess.run([*base, "--out", str(interrupted), "--resume"], env=env, capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    whole = subprocess.run([*base, "--out", str(tmp_path / "whole")], env=env, capture_output=True, text=True)
+    assert whole.returncode == 0, whole.stderr
+    a, b = pd.read_csv(interrupted / "trials.csv"), pd.read_csv(tmp_path / "whole" / "trials.csv")
+    assert sorted(a["trial"]) == list(range(trials))
+    pd.testing.assert_frame_equal(stable(a), stable(b))

@@ -43,14 +43,17 @@ def joint_table(client: BulletClient, body: int) -> dict[str, JointInfo]:
     return out
 
 
-def load_robot(client: BulletClient, model: RobotModel) -> tuple[int, dict[str, JointInfo], dict[str, int]]:
-    """Load the robot's URDF with a fixed base; return (body, joints by name, link index by name)."""
-    body = client.loadURDF(
-        model.urdf_path,
-        list(model.base_xyz),
-        useFixedBase=True,
-        flags=pb.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS,
-    )
+def load_robot(
+    client: BulletClient, model: RobotModel, visual: bool = True, collision: bool = True
+) -> tuple[int, dict[str, JointInfo], dict[str, int]]:
+    """Load the robot's URDF with a fixed base; return (body, joints by name, link index by name).
+
+    Kinematic clients need neither shape: the Panda's visual meshes alone cost ~100 MB and 0.4 s per client.
+    """
+    flags = pb.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+    flags |= 0 if visual else pb.URDF_IGNORE_VISUAL_SHAPES
+    flags |= 0 if collision else pb.URDF_IGNORE_COLLISION_SHAPES
+    body = client.loadURDF(model.urdf_path, list(model.base_xyz), useFixedBase=True, flags=flags)
     joints = joint_table(client, body)
     links = {j.link_name: j.index for j in joints.values()}
     for name, value in model.fixed_joints:
@@ -82,7 +85,7 @@ class IKSolver:
     def __init__(self, model: RobotModel, tol: float = 1e-4, angle_tol: float = 1e-3):
         self.model, self.tol, self.angle_tol = model, tol, angle_tol
         self.client = new_client()
-        self.body, joints, links = load_robot(self.client, model)
+        self.body, joints, links = load_robot(self.client, model, visual=False, collision=False)
         self.ee = links[model.ee_link]
         movable = [j for j in joints.values() if j.kind in (pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC)]
         self.movable = [j.index for j in movable]
@@ -187,9 +190,17 @@ def quaternion_angle(a, b) -> float:
 class Arm:
     """The simulated arm in a World's client: streams trajectory targets to its position controllers each step."""
 
-    def __init__(self, client: BulletClient, model: RobotModel, velocity_scale: float = 1.0, accel_scale: float = 1.0):
+    def __init__(
+        self,
+        client: BulletClient,
+        model: RobotModel,
+        velocity_scale: float = 1.0,
+        accel_scale: float = 1.0,
+        visual: bool = True,
+        collision: bool = True,
+    ):
         self.client, self.model = client, model
-        self.body, self.joints, self.links = load_robot(client, model)
+        self.body, self.joints, self.links = load_robot(client, model, visual=visual, collision=collision)
         self.arm = [self.joints[n].index for n in model.arm_joints]
         self.fingers = [self.joints[n].index for n in model.finger_joints]
         self.ee = self.links[model.ee_link]

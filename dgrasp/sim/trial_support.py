@@ -29,7 +29,14 @@ class TrialResources:
         ]
         self.ik = self.pool[0]
         self._client = new_client()
-        self.planning_arm = Arm(self._client, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale)
+        self.planning_arm = Arm(
+            self._client,
+            self.model,
+            spec.arm.velocity_scale,
+            spec.arm.acceleration_scale,
+            visual=False,
+            collision=False,
+        )
         px, py = spec.arm.pregrasp
         pre = self.ik.solve((px, py, spec.arm.hover), -np.pi / 2, np.asarray(self.model.ready))
         if not pre.success:

@@ -126,9 +126,13 @@ class World:
     Use as a context manager, or call close() in a `finally`.
     """
 
-    def __init__(self, spec: ExperimentSpec, start_offset: float = 0.0, with_object: bool = True):
+    def __init__(
+        self, spec: ExperimentSpec, start_offset: float = 0.0, with_object: bool = True, visual: bool | None = None
+    ):
+        """`visual`: load the robot's visual meshes (for cameras; default: when the observer is a camera)."""
         self.spec = spec
         self.with_object = with_object
+        self.visual = spec.observer.type == "camera" if visual is None else visual
         self.dt = 1.0 / spec.sim.rate_hz
         self.client = new_client()
         try:
@@ -161,7 +165,7 @@ class World:
         self.surface_z = spec.scene.belt_height
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
-        self.arm = Arm(c, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale)
+        self.arm = Arm(c, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale, visual=self.visual)
         c.setCollisionFilterPair(self.arm.body, self.table, -1, -1, 0)
 
     def _place_object(self) -> int:
