@@ -270,6 +270,10 @@ def render_cmd(
     if path.is_dir():
         raise fail(f"--out {path}: is a directory; expected a .gif or .mp4 file")
     render = _engine("render")
+    try:
+        render.check_output(path)
+    except ValueError as exc:
+        raise fail(f"--out {path}: {exc}") from None
     info = render.render_trial(s, trial, path, fps=fps, width=width, height=height, camera=camera.value)
     typer.echo(render.summary_text(info))
 

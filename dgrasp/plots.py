@@ -412,7 +412,7 @@ def plot_pred_error_vs_horizon(trials: pd.DataFrame, by: str = "setting", label:
     columns = horizon_columns(trials)
     horizons = [h for h, _ in columns]
     names = [c for _, c in columns]
-    fig, ax = _figure()
+    fig, ax = _figure(9.0, 4.4)
     for group, rows in _groups(trials, by):
         errors_mm = rows[names].astype(float) * 1000
         line = ax.plot(horizons, errors_mm.mean(), marker="o", label=f"{group} (n={len(rows)})")[0]
@@ -424,7 +424,7 @@ def plot_pred_error_vs_horizon(trials: pd.DataFrame, by: str = "setting", label:
         title=_title("Prediction error against horizon (mean; band 25–75 %)", label),
     )
     ax.set_ylim(bottom=0)
-    ax.legend(loc="best", fontsize="small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return fig
 
 
@@ -579,7 +579,7 @@ def figure_plan(sources: Sequence[Source]) -> list[tuple[str, Callable[[], Figur
     if trials is not None:
         plan.append(("fig7_grasp_time", partial(plot_grasp_time, *_fig7_trials(trials))))
         if _has_horizon_errors(trials):
-            by = "setting" if trials["setting"].nunique() <= MAX_SERIES else "family"
+            by = next((b for b in ("setting", "family", "path") if trials[b].nunique() <= MAX_SERIES), "path")
             plan.append(("pred_error_vs_horizon", partial(plot_pred_error_vs_horizon, trials, by)))
     summary = combine(sources, "summary")
     if summary is not None:

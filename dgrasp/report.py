@@ -13,12 +13,14 @@ from pathlib import Path
 
 import pandas as pd
 
+from dgrasp.evaluate import wilson_interval
 from dgrasp.plots import PAPER, PAPER_PATH, PAPER_SPEED, Source, combine, paper_setting
 from dgrasp.results import atomic_write_text
 
 TOLERANCE = 0.10  # a time within ±10 % of the paper's is "comparable"
 NO_DATA = "—"
 FIGURE_CAPTIONS = {  # file-name prefix -> caption, in the order the figures appear
+    "scene": "The setup — robot, carrier, cube and the perception (side) camera, and what that camera sees",
     "fig4_tpose": "Fig. 4 — t_pose estimate and actual against iteration",
     "fig5_offset": "Fig. 5 — t_pose offset (actual − estimate) against iteration",
     "fig6_ik_time": "Fig. 6 — IK solution time per point, charged (sim) and measured (wall)",
@@ -28,6 +30,11 @@ FIGURE_CAPTIONS = {  # file-name prefix -> caption, in the order the figures app
     "failure_reasons": "Failure reasons per setting",
     "trial_topdown": "Top-down view of one trial",
 }
+ANIMATION_CAPTION = "One trial, animated"  # trial_<path>.gif from `dgrasp render` (make reproduce writes them)
+ANIMATION_ORDER = ("linear", "circular", "sinusoidal")
+ANIMATION_LEGEND = (
+    "Cyan: the true path; yellow, dashed: the path predicted at the decision; magenta: the chosen intercept."
+)
 
 
 @dataclass(frozen=True)
@@ -60,17 +67,6 @@ def rate_verdict(successes: int, trials: int, paper: float) -> str:
     if low <= paper <= high:
         return "comparable"
     return "ahead" if low > paper else "behind"
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default); (nan, nan) when n = 0."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z**2 / n
-    centre = (p + z**2 / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 # -- the comparison with the paper ----------------------------------------------------------------------------
@@ -190,9 +186,10 @@ def settings_table(summary: pd.DataFrame) -> str:
 
 def figure_section(figures_dir: Path, readme_dir: Path) -> str:
     """Each PNG in `figures_dir`, in FIGURE_CAPTIONS order, embedded with a path relative to the README (and
-    a link to its PDF when there is one)."""
+    a link to its PDF when there is one), then each animated GIF (trial_<path>.gif) by name."""
     pngs = sorted(Path(figures_dir).glob("*.png"), key=_figure_order) if Path(figures_dir).is_dir() else []
-    if not pngs:
+    gifs = sorted(Path(figures_dir).glob("*.gif"), key=_animation_order) if Path(figures_dir).is_dir() else []
+    if not pngs and not gifs:
         return "No figures yet."
     parts = []
     for png in pngs:
@@ -201,7 +198,26 @@ def figure_section(figures_dir: Path, readme_dir: Path) -> str:
         pdf = png.with_suffix(".pdf")
         pdf_link = f" ([PDF]({_relative(pdf, readme_dir)}))" if pdf.is_file() else ""
         parts.append(f"### {caption}\n\n![{caption}]({link}){pdf_link}")
+    for gif in gifs:
+        rest = gif.stem.removeprefix("trial_").replace("_", " ")
+        caption = f"{ANIMATION_CAPTION} ({rest})"
+        parts.append(f"### {caption}\n\n![{caption}]({_relative(gif, readme_dir)})\n\n{ANIMATION_LEGEND}")
     return "\n\n".join(parts)
+
+
+def shortfalls(summary: pd.DataFrame) -> str:
+    """The settings whose success rate is below the paper's 24/25 beyond doubt (the Wilson interval's top is lower),
+    with their failure reasons; computed, so the README says where dgrasp is behind as plainly as where it is ahead."""
+    paper = PAPER["success"].value
+    behind = summary[summary["success_high95"].astype(float) < paper]
+    if behind.empty:
+        return f"No setting's success rate is below the paper's {paper:g} beyond its 95 % interval."
+    lines = [
+        f"- {row['setting']}: {_rate_text(int(row['successes']), int(row['trials']))}; "
+        f"{_text(row.get('failures'), 'no failures recorded')}"
+        for _, row in behind.iterrows()
+    ]
+    return f"Success below the paper's {paper:g} beyond the 95 % interval:\n\n" + "\n".join(lines)
 
 
 def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, extra: str | None = None) -> str:
@@ -220,6 +236,8 @@ def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, 
         "*behind* (longer); the offset compares |mean|. A success rate is *comparable* when the paper's rate lies "
         "inside dgrasp's Wilson 95 % interval. The paper states no maximum offset.",
         f"References:\n\n{references}",
+        "## Where dgrasp is behind the paper",
+        shortfalls(summary) if summary is not None else "No evaluations (summary.csv) found.",
         "## Every setting",
         settings_table(summary) if summary is not None else "No evaluations (summary.csv) found.",
         "## Figures",
@@ -284,6 +302,11 @@ def _prefix(stem: str) -> str:
 def _figure_order(path: Path) -> tuple[int, str]:
     prefix = _prefix(path.stem)
     return (list(FIGURE_CAPTIONS).index(prefix) if prefix else len(FIGURE_CAPTIONS), path.stem)
+
+
+def _animation_order(path: Path) -> tuple[int, str]:
+    rest = path.stem.removeprefix("trial_")
+    return (ANIMATION_ORDER.index(rest) if rest in ANIMATION_ORDER else len(ANIMATION_ORDER), path.stem)
 
 
 def _caption(stem: str) -> str:

@@ -10,12 +10,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgrasp import evaluate, plots, report, sweep
+from dgrasp import evaluate, plots, render, report, sweep
 from dgrasp.spec import load_spec
 
 EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
 SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
+CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,9 @@ STUDIES = (
     Study("linear.yaml", "ablations/k", ("planner.k=1,4,16",), ("path.speed=0.3",)),
     Study("linear.yaml", "ablations/noise", ("observer.noise_std=0,0.002,0.005",), ("path.speed=0.3",)),
     Study("circular.yaml", "ablations/omega", ("predictor.omega=path,auto",), ("path.speed=0.2",)),
+    Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
+    Study("circular.yaml", "camera-circular", (), CAMERA),
+    Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
 )
 
 
@@ -62,6 +66,25 @@ def run_study(study: Study, workers: int | None) -> None:
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 
+# One animation per path type (trial 0, the evaluation's seed) and the picture of the setup, in results/figures/.
+ANIMATIONS = ("linear.yaml", "circular.yaml", "sinusoidal.yaml")
+ANIMATION_SIZE, ANIMATION_FPS = (480, 360), 15.0  # ~0.15 MB a GIF (the limit for the repository is 3 MB)
+SCENE_SPEC = "linear.yaml"
+
+
+def run_media() -> None:
+    """results/figures/scene.png and trial_<path>.gif (both deterministic: the same bytes on a rerun)."""
+    figures = RESULTS / "figures"
+    scene = render.write_scene(load_spec(EXPERIMENTS / SCENE_SPEC), figures / "scene.png")
+    print(f"\n{scene} written", flush=True)
+    for name in ANIMATIONS:
+        spec = load_spec(EXPERIMENTS / name)
+        width, height = ANIMATION_SIZE
+        out = figures / f"trial_{spec.path.type}.gif"
+        info = render.render_trial(spec, 0, out, fps=ANIMATION_FPS, width=width, height=height)
+        print(render.summary_text(info), flush=True)
+
+
 def run_figures() -> None:
     sources = plots.find_sources([RESULTS])
     figures = RESULTS / "figures"
@@ -73,12 +96,21 @@ def run_figures() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
+    if args.media_only:
+        run_media()
+        try:
+            run_figures()
+        except plots.NoResultsError as exc:
+            print(f"{exc}; {RESULTS / 'README.md'} not written", flush=True)
+        return 0
     for out, sets in SWEEPS:
         run_sweep(out, sets, args.workers)
     for study in STUDIES:
         run_study(study, args.workers)
+    run_media()
     run_figures()
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0

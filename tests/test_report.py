@@ -133,3 +133,21 @@ def test_rate_verdict(successes, trials, paper, expected):
 def test_wilson_interval_matches_the_summary_fixture():
     low, high = report.wilson_interval(2, 3)
     assert (round(low, 4), round(high, 4)) == (0.2077, 0.9385)
+
+
+def test_settings_behind_the_paper_are_listed():
+    summary = pd.DataFrame(
+        {
+            "path": ["linear", "circular"],
+            "speed": [0.1, 0.5],
+            "trials": [25, 25],
+            "successes": [25, 3],
+            "success_rate": [1.0, 0.12],
+            "success_low95": [0.87, 0.04],
+            "success_high95": [1.0, 0.30],
+            "failures": ["", "dropped: 22"],
+        }
+    )
+    text = report.shortfalls(plots.combine([plots.Source(Path("run"), "run", summary=summary)], "summary"))
+    assert "circular 0.5 m/s: 3/25" in text and "dropped: 22" in text
+    assert "linear 0.1" not in text

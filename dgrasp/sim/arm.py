@@ -130,11 +130,7 @@ class IKSolver:
         start = time.perf_counter()
         yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
         tries = [self._solve_one(position, y, seed, max_iterations, start, timeout) for y in yaws]
-        ok = [r for r in tries if r.success]
-        best = min(ok or tries, key=lambda r: np.abs(r.q - seed).max() if r.success else r.position_error)
-        wall = time.perf_counter() - start
-        iterations = sum(r.iterations for r in tries)
-        return IKResult(best.q, best.position_error, best.orientation_error, best.success, iterations, wall, best.yaw)
+        return best_answer(tries, seed, time.perf_counter() - start)
 
     def _solve_one(self, position, yaw, seed, max_iterations, start, timeout) -> IKResult:
         target = np.asarray(position, dtype=float).tolist()
@@ -179,6 +175,15 @@ class IKSolver:
             iterations += 1
         within = bool(np.all(q >= self.arm_lower) and np.all(q <= self.arm_upper))
         return IKResult(q, pos_err, ang_err, bool(converged and within), iterations, 0.0, yaw)
+
+
+def best_answer(tries: list[IKResult], seed: np.ndarray, wall: float) -> IKResult:
+    """Of the answers for several yaws, the successful one nearest `seed` (else the least wrong), with the effort
+    of all of them."""
+    ok = [r for r in tries if r.success]
+    best = min(ok or tries, key=lambda r: np.abs(r.q - seed).max() if r.success else r.position_error)
+    iterations = sum(r.iterations for r in tries)
+    return IKResult(best.q, best.position_error, best.orientation_error, best.success, iterations, wall, best.yaw)
 
 
 def quaternion_angle(a, b) -> float:

@@ -36,13 +36,14 @@ class CameraPose:
 
 # Presets. "side" looks across the belt from the far side of the table, 0.7 m up (lower, the top face is seen so
 # obliquely that one pixel row is 8 mm of it); "head" sits on a mast above the robot base looking down at the belt,
-# egocentric like the Fetch's head camera (the parked arm hides the belt's middle from it); "top" and "oblique" are
-# for pictures and animations.
+# egocentric like the Fetch's head camera (the parked arm hides the belt's middle from it); "top" (the robot at the
+# top of the image) and "oblique" (a three-quarter view from across the belt, 0.55 m along it, that frames robot,
+# belt and cube at 4:3) are for pictures and animations (dgrasp render).
 PRESETS: dict[str, CameraPose] = {
     "side": CameraPose(eye=(1.35, 0.0, 0.7), target=(0.6, 0.0, 0.04)),
     "head": CameraPose(eye=(0.3, 0.0, 1.2), target=(0.6, 0.0, 0.04)),
-    "top": CameraPose(eye=(0.6, 0.0, 1.5), target=(0.6, 0.0, 0.0), up=(-1.0, 0.0, 0.0)),
-    "oblique": CameraPose(eye=(1.45, -1.05, 0.95), target=(0.45, 0.0, 0.1)),
+    "top": CameraPose(eye=(0.35, 0.0, 1.45), target=(0.35, 0.0, 0.0), up=(-1.0, 0.0, 0.0)),
+    "oblique": CameraPose(eye=(1.6, -0.55, 0.85), target=(0.4, 0.1, 0.18), fov=52.0),
 }
 
 

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from dgrasp.sim import console_to_log
-from dgrasp.sim.arm import IKResult, IKSolver, quaternion_angle
+from dgrasp.sim.arm import IKResult, IKSolver, best_answer, quaternion_angle
 from dgrasp.sim.robots import RobotModel, down_quaternion
 
 MISSING = 'planner.ik_solver: trac_ik needs the optional extra: pip install -e ".[tracik]"'
@@ -125,10 +125,7 @@ class TracIKSolver(IKSolver):
         yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
         budget = (DEFAULT_TIMEOUT if timeout is None else float(timeout)) / len(yaws)
         tries = [self._solve_one(position, y, seed, budget) for y in yaws]
-        ok = [r for r in tries if r.success]
-        best = min(ok or tries, key=lambda r: np.abs(r.q - seed).max() if r.success else r.position_error)
-        wall = time.perf_counter() - start
-        return IKResult(best.q, best.position_error, best.orientation_error, best.success, len(tries), wall, best.yaw)
+        return best_answer(tries, seed, time.perf_counter() - start)
 
     def _solve_one(self, position, yaw, seed, budget) -> IKResult:
         target = np.asarray(position, dtype=float)
