@@ -19,7 +19,7 @@ from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
-TRIALS = 40  # per worker count; includes each pool's start-up (workers build their IK solvers once)
+TRIALS = 80  # per worker count; includes each pool's start-up (workers build their IK solvers once)
 
 
 def row(metric: str, value: float, unit: str, paper: float | None = None, note: str = "") -> dict:
