@@ -25,7 +25,6 @@ from dgrasp import runner
 from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text
 from dgrasp.spec import ExperimentSpec, SpecError, check_optional_extras, parse_yaml, with_overrides
 
-BACKENDS = ("local", "dask")
 REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
 
 

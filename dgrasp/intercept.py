@@ -116,7 +116,6 @@ class InterceptPlanner:
     object_size: float | None = None  # cube edge (m); with `opening`, enables the approach-corridor check
     opening: float | None = None  # finger opening while waiting (m)
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
-    approach: float = 0.06  # path distance before a candidate over which the corridor is checked (m)
 
     def plan(self, now: float, predict: Callable[[np.ndarray], np.ndarray], spent: float = 0.0) -> InterceptPlan:
         start = time.perf_counter()

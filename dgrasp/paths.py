@@ -7,6 +7,7 @@ scalar or an array of times and returns arrays with a trailing axis of 2 for (x,
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,7 +45,7 @@ class SpeedProfile:
         return in_ramp - 0.5 * self.speed * self.ramp + after
 
 
-class Path:
+class Path(ABC):
     """Base class: a curve parameterised by a path distance s, travelled with a SpeedProfile.
 
     `offset` shifts the start along the path (m), which is how a trial jitters its start.
@@ -54,13 +55,13 @@ class Path:
         self.profile = profile
         self.offset = float(offset)
 
+    @abstractmethod
     def point(self, s):
         """(x, y) at arc length s from the nominal start (m)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def tangent(self, s):
         """d(x, y)/ds at path parameter s; unit length except for the sinusoid, whose s is the y distance."""
-        raise NotImplementedError
 
     def arc(self, t):
         return self.profile.distance(t) + self.offset
@@ -100,7 +101,7 @@ class LinearPath(Path):
         return np.stack([np.zeros_like(s), np.full_like(s, float(self.direction))], axis=-1)
 
 
-class SinusoidalPath(Path):
+class SinusoidalPath(LinearPath):
     """Along ±y at the profile's speed while swaying in x: x = x0 + A·sin(2π f · s / speed).
 
     At constant speed this is x(t) = x0 + A sin(2π f t); `speed` is the along-belt (y) speed, so the
@@ -117,8 +118,7 @@ class SinusoidalPath(Path):
         profile: SpeedProfile,
         offset: float = 0.0,
     ):
-        super().__init__(profile, offset)
-        self.x, self.start_y, self.direction = float(x), float(start_y), int(direction)
+        super().__init__(x, start_y, direction, profile, offset)
         self.amplitude, self.frequency = float(amplitude), float(frequency)
         self.wavenumber = 2 * np.pi * self.frequency / profile.speed  # rad per metre along y
 

@@ -19,6 +19,10 @@ from dgrasp.results import atomic_write_text
 
 TOLERANCE = 0.10  # a time within ±10 % of the paper's is "comparable"
 NO_DATA = "—"
+NOT_COMMITTED = (
+    "The PDFs and the animated GIFs are written by `make reproduce` next to the PNGs but are not committed (git "
+    "keeps the small PNGs and CSVs); run it to see them."
+)
 FIGURE_CAPTIONS = {  # file-name prefix -> caption, in the order the figures appear
     "scene": "The setup — robot, carrier, cube and the perception (side) camera, and what that camera sees",
     "fig4_tpose": "Fig. 4 — t_pose estimate and actual against iteration",
@@ -202,6 +206,8 @@ def figure_section(figures_dir: Path, readme_dir: Path) -> str:
         rest = gif.stem.removeprefix("trial_").replace("_", " ")
         caption = f"{ANIMATION_CAPTION} ({rest})"
         parts.append(f"### {caption}\n\n![{caption}]({_relative(gif, readme_dir)})\n\n{ANIMATION_LEGEND}")
+    if gifs or any(png.with_suffix(".pdf").is_file() for png in pngs):
+        parts.insert(0, NOT_COMMITTED)
     return "\n\n".join(parts)
 
 

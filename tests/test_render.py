@@ -82,9 +82,8 @@ def test_summary_names_the_file_and_the_frames(rendered):
     assert str(info.path) in text and f"{info.frames} frames {W}x{H}" in text and "success" in text
 
 
-def test_an_mp4_without_the_video_extra_is_a_clear_error(spec, tmp_path):
-    if render.have_ffmpeg():
-        pytest.skip("imageio-ffmpeg is installed")
+def test_an_mp4_without_the_video_extra_is_a_clear_error(spec, tmp_path, monkeypatch):
+    monkeypatch.setattr(render, "have_ffmpeg", lambda: False)  # as on a machine without the extra
     out = tmp_path / "trial.mp4"
     with pytest.raises(ValueError, match=re.escape('an .mp4 needs the optional extra: pip install -e ".[video]"')):
         render.check_output(out)
@@ -143,8 +142,7 @@ def test_scene_png_is_two_labelled_panels_and_deterministic(spec):
 
 
 def test_an_mp4_with_the_video_extra(spec, tmp_path):
-    if not render.have_ffmpeg():
-        pytest.skip('needs the optional extra: pip install -e ".[video]"')
+    pytest.importorskip("imageio_ffmpeg", reason='the optional extra: pip install -e ".[video]"')
     import imageio.v2 as imageio
 
     info = render.render_trial(spec, 0, tmp_path / "trial.mp4", fps=FPS, width=W, height=H, progress=False)

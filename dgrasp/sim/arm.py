@@ -213,6 +213,7 @@ class Arm:
         self.a_max = np.asarray(model.a_max) * accel_scale
         self.motion: Trapezoid | None = None
         self.motion_start = 0.0
+        self._holding = False  # the hold targets have been sent and nothing has changed since
         self.hold_q = np.asarray(model.ready, dtype=float)
         self.finger_target = model.finger_travel
         self.finger_speed = 0.1
@@ -236,6 +237,7 @@ class Arm:
         for j in self.fingers:
             self.client.resetJointState(self.body, j, width, 0.0)
         self.hold_q, self.motion, self.finger_target = q.copy(), None, width
+        self._holding = False
 
     def link_name(self, index: int) -> str:
         """A link's name from its index (-1 is the base)."""
@@ -265,6 +267,7 @@ class Arm:
         """Execute `motion`, starting at sim time t_start (s); targets are streamed by command(t)."""
         self.motion, self.motion_start = motion, t_start
         self.hold_q = motion.q1.copy()
+        self._holding = False
 
     def moving(self, t: float) -> bool:
         return self.motion is not None and t < self.motion_start + self.motion.duration
@@ -273,6 +276,7 @@ class Arm:
         """Drive each finger to `opening_per_finger` (m) at `speed` (m/s per finger) with `force` (N)."""
         self.finger_target = float(np.clip(opening_per_finger, 0.0, self.model.finger_travel))
         self.finger_speed, self.finger_force = speed, force
+        self._holding = False
 
     def command(self, t: float) -> None:
         """Send this step's targets: the trajectory sample at t (s) or the hold pose, and the finger target."""
@@ -280,8 +284,11 @@ class Arm:
             q, qd = self.motion.sample(t - self.motion_start)
             if t >= self.motion_start + self.motion.duration:
                 self.motion = None
+        elif self._holding:
+            return  # PyBullet keeps motor targets: a hold already sent needs no resending every step
         else:
             q, qd = self.hold_q, np.zeros(len(self.arm))
+            self._holding = True
         self.client.setJointMotorControlArray(
             self.body,
             self.arm,

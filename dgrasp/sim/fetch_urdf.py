@@ -5,7 +5,7 @@ shape is a primitive (box, cylinder, capsule) sized to the real links, and every
 The prismatic torso is written as a fixed joint at a chosen lift, so PyBullet's IK and TRAC-IK see the 7 arm joints
 only. Continuous joints (upperarm, forearm and wrist roll) get finite limits of ±2π (both IK solvers and the planner
 need a finite range). A `grasp` frame sits between the finger pads with z along the approach and y along the finger
-motion, the convention of `robots.down_quaternion` and `RobotModel.finger_axis`.
+motion, the convention of `robots.down_quaternion`.
 
 `python -m dgrasp.sim.fetch_urdf` rewrites the shipped assets/fetch.urdf (torso at 0).
 """

@@ -6,7 +6,7 @@ fingers close across.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,7 +51,6 @@ class GraspPlan:
     descent: MovePlan
     yaw: float
     target: tuple[float, float, float]
-    extra: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -203,4 +202,5 @@ def grasp_static(world: World, ik: IKSolver, spec: ExperimentSpec, q_pregrasp, x
     before = object_in_grasp_frame(world)
     run_until(world, world.t + hold)
     slip = float(np.linalg.norm(object_in_grasp_frame(world) - before))
-    return GraspOutcome(held(world, spec), "" if held(world, spec) else "dropped", slip)
+    success = held(world, spec)
+    return GraspOutcome(success, "" if success else "dropped", slip)

@@ -20,7 +20,7 @@ class RobotModel:
     """An arm with a parallel gripper.
 
     Frames: `base_xyz` is the base in the table frame (m). The grasp frame (`ee_link`) points its z axis along the
-    approach; `finger_axis` is the axis of the grasp frame along which the fingers close. Limits are the real
+    approach and the fingers close along its y axis (see down_quaternion). Limits are the real
     robot's: velocity (rad/s) and acceleration (rad/s²) per arm joint.
     """
 
@@ -35,7 +35,6 @@ class RobotModel:
     arm_force: tuple[float, ...]
     finger_travel: float  # per finger, open (m)
     base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    finger_axis: tuple[float, float, float] = (0.0, 1.0, 0.0)
     finger_footprint: tuple[float, float] = (0.03, 0.012)  # one finger seen from above: along, across (m)
     fixed_joints: tuple[tuple[str, float], ...] = ()
     position_gain: float = 0.3

@@ -9,6 +9,7 @@ velocity after it is placed at rest.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,13 +45,14 @@ class ObjectState:
     quaternion: np.ndarray
 
 
-class Carrier:
+class Carrier(ABC):
     """Moves the object by contact. `update(t)` sets the carrier for the step that starts at trial time t."""
 
     body: int
 
+    @abstractmethod
     def update(self, t: float) -> None:
-        raise NotImplementedError
+        """Pose and velocity of the carrier for the step starting at trial time t (s)."""
 
 
 class LinearBelt(Carrier):
