@@ -14,7 +14,7 @@ import pandas as pd
 
 from dgrasp import runner
 from dgrasp.evaluate import _trial_job
-from dgrasp.rls import HybridRLS, PathPredictor
+from dgrasp.predict import HybridRLS, PathPredictor
 from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial import run_trial
 

@@ -1,4 +1,4 @@
-"""Benchmark of dgrasp.rls: update cost, prediction error against horizon, ω-estimation error.
+"""Benchmark of dgrasp.predict: update cost, prediction error against horizon, ω-estimation error.
 
 Run as ``python bench/bench_rls.py``; ``run()`` returns the same numbers as a list of dicts.
 """
@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from dgrasp.rls import HybridRLS, PathPredictor, PathRLS, estimate_omega
+from dgrasp.predict import HybridRLS, PathPredictor, PathRLS, estimate_omega
 
 RATE = 30.0  # Hz
 SPEED = 0.1  # m/s

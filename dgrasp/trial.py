@@ -18,7 +18,7 @@ import numpy as np
 from dgrasp import paths
 from dgrasp.intercept import InterceptPlan, arrival_time
 from dgrasp.observe import make_observer
-from dgrasp.rls import PathPredictor
+from dgrasp.predict import PathPredictor
 from dgrasp.spec import ExperimentSpec
 from dgrasp.timing import gripper_close_time
 

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.rls import RLS, HybridRLS, PathPredictor, PathRLS, estimate_omega
+from dgrasp.predict import RLS, HybridRLS, PathPredictor, PathRLS, estimate_omega
 
 RATE = 30.0  # Hz
 SPEED = 0.1  # m/s

@@ -1,0 +1,63 @@
+"""Why a trial failed: one enum, one meaning per member. trials.csv's `failure_reason` holds its value ("" on
+success); the README's list, the plots' colours and the report's tables all come from here."""
+
+from __future__ import annotations
+
+from enum import Enum
+
+
+class Failure(str, Enum):
+    """A trial's failure reason. `Failure.X.value` is what trials.csv records; `Failure.X.meaning` says what it is."""
+
+    NOT_CONVERGED = "not_converged"
+    NO_FEASIBLE_INTERCEPT = "no_feasible_intercept"
+    IK_TIMEOUT = "ik_timeout"
+    MISSED = "missed"
+    DROPPED = "dropped"
+    LOST_TRACK = "lost_track"
+    COLLISION = "collision"
+    UNGRASPABLE = "ungraspable"
+    UNREACHABLE_LIFT = "unreachable_lift"
+    OUT_OF_WORKSPACE = "out_of_workspace"
+    DIVERGED = "diverged"
+    TIMEOUT = "timeout"
+    NOT_ATTEMPTED = "not_attempted"
+    WALL_TIMEOUT = "wall_timeout"
+    CRASH = "crash"
+    ERROR = "error"
+
+    @property
+    def meaning(self) -> str:
+        return MEANINGS[self]
+
+    def __str__(self) -> str:
+        return self.value
+
+
+MEANINGS = {
+    Failure.NOT_CONVERGED: "the predictor never converged within the planning horizon, so no plan was made",
+    Failure.NO_FEASIBLE_INTERCEPT: "the predictor converged, but no candidate could be reached in time before the "
+    "object left the reachable window or the horizon ended",
+    Failure.IK_TIMEOUT: "every candidate of the last plan that might have been reached in time ran out of its IK "
+    "time budget (planner.ik_timeout, charged or measured)",
+    Failure.MISSED: "the fingers closed, but the object was not between them (or it passed the waiting gripper)",
+    Failure.DROPPED: "the object was grasped but slipped out during the lift or the hold",
+    Failure.LOST_TRACK: "the tracking controller lost the object: it left the reachable region before the grasp",
+    Failure.COLLISION: "the arm touched the table or the carrier, or hit the object while approaching",
+    Failure.UNGRASPABLE: "no top-down grasp fits the object (too wide for the opening, or too heavy for the grip)",
+    Failure.UNREACHABLE_LIFT: "the object was held but no IK answer exists for the lift",
+    Failure.OUT_OF_WORKSPACE: "the object left the table (knocked or flung off its carrier)",
+    Failure.DIVERGED: "the physics produced non-finite numbers",
+    Failure.TIMEOUT: "the trial used up its sim-time budget (sim.max_sim_s)",
+    Failure.NOT_ATTEMPTED: "the controller never tried to grasp (a watch-only controller, for example)",
+    Failure.WALL_TIMEOUT: "the trial's worker gave no result within the wall-clock limit; the batch went on",
+    Failure.CRASH: "the trial's worker process died (the batch went on)",
+    Failure.ERROR: "an exception inside dgrasp while running the trial (a bug: the detail column has it)",
+}
+
+REASONS = tuple(f.value for f in Failure)
+
+
+def markdown_list() -> str:
+    """The README's list of failure reasons."""
+    return "".join(f"- `{f.value}`: {f.meaning}.\n" for f in Failure)

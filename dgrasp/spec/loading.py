@@ -1,0 +1,181 @@
+"""Loading a spec: read the file, apply `--set` overrides, validate, and turn pydantic's errors into one line."""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from dgrasp.spec.paths import PATH_MODELS
+from dgrasp.spec.schema import ExperimentSpec
+from dgrasp.spec.types import SpecError
+from dgrasp.spec.yamlio import parse_yaml
+
+
+def read_spec_file(path: str | Path) -> dict:
+    """Read a spec file into a plain dict (not yet validated)."""
+    p = Path(path)
+    if not p.exists():
+        raise SpecError(str(p), "", "no such file")
+    if p.is_dir():
+        raise SpecError(str(p), "", "is a directory; expected a YAML spec file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecError(str(p), "", f"cannot be read ({exc.__class__.__name__})") from None
+    data = parse_yaml(text, str(p))
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise SpecError(str(p), "", f"the top level must be a mapping of keys, got {type(data).__name__}")
+    return data
+
+
+def apply_override(data: dict, assignment: str) -> dict:
+    """A copy of `data` with one `dotted.key=value` assignment applied; the value is parsed as YAML."""
+    source = f"--set {assignment}"
+    key, sep, raw = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise SpecError(source, key, "expected KEY=VALUE with a dotted key, e.g. path.speed=0.3")
+    value = parse_yaml(raw, source) if raw.strip() else None
+    if isinstance(value, dict):
+        raise SpecError(source, key, "the value must be a scalar or a list, not a mapping")
+    parts = key.split(".")
+    out = copy.deepcopy(data)
+    node = out
+    for i, part in enumerate(parts[:-1]):
+        prefix = ".".join(parts[: i + 1])
+        child = node.get(part)
+        if child is None:
+            kind = _kind(parts[: i + 1])
+            if kind != "section":
+                raise SpecError(
+                    source,
+                    prefix,
+                    "is a value, not a section" if kind == "value" else "is not a spec section",
+                )
+            child = node[part] = {}
+        elif not isinstance(child, dict):
+            raise SpecError(source, prefix, "is a value, not a section")
+        node = child
+    node[parts[-1]] = value
+    return out
+
+
+def _kind(parts: Sequence[str]) -> str:
+    """'section', 'value' or 'unknown' for a dotted key of the schema (path keys of any path type)."""
+    models: list[Any] = [ExperimentSpec]
+    for part in parts:
+        fields = [m.model_fields[part] for m in models if part in m.model_fields]
+        if not fields:
+            return "unknown"
+        if part == "path" and models == [ExperimentSpec]:
+            models = list(PATH_MODELS.values())
+            continue
+        models = [
+            f.annotation for f in fields if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)
+        ]
+        if not models:
+            return "value" if part == parts[-1] else "unknown"
+    return "section"
+
+
+def validate_spec(data: dict, source: str) -> ExperimentSpec:
+    """Validate a spec dict; raise SpecError naming `source`, the dotted key and what is allowed."""
+    try:
+        return ExperimentSpec.model_validate(data)
+    except ValidationError as exc:
+        raise _spec_error(exc, source, data) from None
+
+
+def _spec_error(exc: ValidationError, source: str, data: Any) -> SpecError:
+    err = exc.errors(include_url=False)[0]
+    loc, item = [], ""
+    for part in err["loc"]:
+        if isinstance(part, int):
+            item = f"item {part}: "
+            break
+        if re.fullmatch(r"[A-Za-z_]\w*", str(part)):  # skip pydantic's union-member tags
+            loc.append(str(part))
+    if len(loc) >= 2 and loc[0] == "path" and loc[1] in tuple(PATH_MODELS):
+        del loc[1]
+    key = ".".join(loc)
+    msg = item + err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key" + _allowed_keys(loc, data)
+    elif err["type"] == "union_tag_invalid":
+        msg = f"unknown path type {err['input'].get('type')!r}; allowed: {', '.join(tuple(PATH_MODELS))}"
+        key = "path.type"
+    elif err["type"] == "value_error":
+        msg = msg.removeprefix("Value error, ")
+        head, colon, rest = msg.partition(": ")
+        if colon and re.fullmatch(r"[a-z_]+(\.[a-z_]+)+", head):
+            key, msg = head, rest
+    elif "input" in err and not isinstance(err["input"], dict | list):
+        msg = f"{msg} (got {err['input']!r})"
+    return SpecError(source, key, msg)
+
+
+def _allowed_keys(loc: list[str], data: Any) -> str:
+    model: Any = ExperimentSpec
+    for part in loc[:-1]:
+        field = model.model_fields.get(part)
+        if field is None:
+            return ""
+        if part == "path":
+            tag = data.get("path", {}).get("type", "linear") if isinstance(data, dict) else "linear"
+            model = PATH_MODELS.get(tag)
+        else:
+            model = field.annotation
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return ""
+    return "; allowed: " + ", ".join(model.model_fields)
+
+
+def load_spec(path: str | Path, overrides: Sequence[str] = ()) -> ExperimentSpec:
+    """Load, override and validate a spec file. Raises SpecError (file, dotted key, what is allowed)."""
+    data = read_spec_file(path)
+    for assignment in overrides:
+        data = apply_override(data, assignment)
+    source = str(path) if not overrides else f"{path} (with --set)"
+    spec = validate_spec(data, source)
+    check_optional_extras(spec, source)
+    return spec
+
+
+def spec_to_yaml(spec: ExperimentSpec) -> str:
+    """The resolved spec as YAML; loading it back gives an equal spec."""
+    return yaml.safe_dump(_plain(spec.model_dump(mode="python")), sort_keys=False, allow_unicode=True)
+
+
+def _plain(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _plain(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_plain(v) for v in data]
+    if isinstance(data, float) and math.isfinite(data) and data == int(data) and abs(data) < 1e15:
+        return float(data)
+    return data
+
+
+def with_overrides(spec: ExperimentSpec, assignments: Sequence[str], source: str = "--grid") -> ExperimentSpec:
+    """A copy of a validated spec with dotted assignments applied and validated again."""
+    data = _plain(spec.model_dump(mode="python", exclude_unset=True))
+    for assignment in assignments:
+        data = apply_override(data, assignment)
+    return validate_spec(data, source)
+
+
+def check_optional_extras(spec: ExperimentSpec, source: str) -> None:
+    """A spec that asks for an optional extra that is not installed is bad input (SpecError)."""
+    import importlib.util
+
+    if spec.planner.ik_solver == "trac_ik" and importlib.util.find_spec("pytracik") is None:
+        raise SpecError(source, "planner.ik_solver", 'trac_ik needs the optional extra: pip install -e ".[tracik]"')

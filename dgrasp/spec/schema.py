@@ -1,0 +1,224 @@
+"""The experiment schema: every section of a spec, strict (unknown keys are errors), with units in each field's doc.
+
+Frames and units: the table frame has its origin on the table top under the robot base, x away from the robot,
+z up; lengths in metres, times in seconds, masses in kilograms, forces in newtons, angles in degrees where a
+person writes them (`start_angle`) and radians per second for angular rates (`omega`).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, Strict, field_validator, model_validator
+
+from dgrasp.spec.paths import LinearPathSpec, PathSpec, path_extent
+from dgrasp.spec.types import Int, Num, Pair, Section
+
+Degree = Annotated[Int, Field(ge=0, le=4)]
+
+
+class SimSpec(Section):
+    rate_hz: Annotated[Num, Field(ge=60, le=2000)] = Field(240.0, description="Physics step rate (Hz).")
+    max_sim_s: Annotated[Num, Field(gt=0, le=600)] = Field(
+        40.0, description="Sim-time budget of one trial (s); a trial that runs longer ends as `timeout`."
+    )
+
+
+class SceneSpec(Section):
+    table_x: Pair = Field((-0.3, 1.0), description="Table extent along x in the table frame (m).")
+    table_y: Pair = Field((-0.8, 0.8), description="Table extent along y in the table frame (m).")
+    belt_height: Annotated[Num, Field(gt=0, le=0.3)] = Field(
+        0.04, description="Height of the belt (or carrier) top surface above the table (m)."
+    )
+    belt_width: Annotated[Num, Field(gt=0, le=1.0)] = Field(0.2, description="Width of the linear belt (m).")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SceneSpec:
+        for name in ("table_x", "table_y"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ValueError(f"{name} must be [low, high] with low < high, got [{lo}, {hi}]")
+        return self
+
+
+class ArmSpec(Section):
+    pregrasp: Pair = Field((0.6, 0.0), description="(x, y) of the pre-grasp pose in the table frame (m).")
+    hover: Annotated[Num, Field(gt=0.05, le=0.8)] = Field(
+        0.5, description="Pre-grasp height of the grasp point above the table (m); the paper's 0.5 m."
+    )
+    lift_height: Annotated[Num, Field(gt=0.02, le=0.5)] = Field(0.15, description="Lift after grasping (m).")
+    ik_tol: Annotated[Num, Field(gt=0, le=0.01)] = Field(
+        1e-4, description="IK answers whose forward-kinematics error exceeds this are unreachable (m)."
+    )
+    velocity_scale: Annotated[Num, Field(gt=0, le=1)] = Field(
+        1.0, description="Fraction of the robot's joint velocity limits used by trajectories."
+    )
+    acceleration_scale: Annotated[Num, Field(gt=0, le=1)] = Field(
+        1.0, description="Fraction of the robot's joint acceleration limits used by trajectories."
+    )
+    torso_height: Annotated[Num, Field(ge=0, le=0.38615)] = Field(
+        0.0, description="Fixed torso lift of the Fetch (m); ignored by the Panda."
+    )
+
+
+class ObjectSpec(Section):
+    shape: Literal["cube"] = Field("cube", description="Object shape.")
+    size: Annotated[Num, Field(gt=0.01, le=0.1)] = Field(0.05, description="Cube edge length (m).")
+    mass: Annotated[Num, Field(gt=0, le=5)] = Field(0.1, description="Object mass (kg).")
+    friction: Annotated[Num, Field(gt=0, le=2)] = Field(0.8, description="Lateral friction coefficient.")
+
+
+class ObserverSpec(Section):
+    type: Literal["ground_truth", "camera"] = Field("ground_truth", description="How the object is seen.")
+    rate_hz: Annotated[Num, Field(gt=0, le=240)] = Field(30.0, description="Observation rate (Hz).")
+    noise_std: Annotated[Num, Field(ge=0, le=0.05)] = Field(
+        0.0, description="Gaussian noise on each observed coordinate (m, standard deviation)."
+    )
+    camera: Literal["side", "head"] = Field("side", description="Camera preset of observer.type camera.")
+    eye: tuple[Num, Num, Num] | None = Field(None, description="Camera position (m); null: the preset's.")
+    target: tuple[Num, Num, Num] | None = Field(None, description="Point the camera looks at (m); null: the preset's.")
+    fov: Annotated[Num, Field(gt=5, lt=150)] = Field(60.0, description="Camera vertical field of view (degrees).")
+    width: Annotated[Int, Field(ge=32, le=1920)] = Field(320, description="Camera image width (px).")
+    height: Annotated[Int, Field(ge=24, le=1080)] = Field(240, description="Camera image height (px).")
+    frame_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.03, description="Sim time charged per camera frame under planner.compute_time: model (s)."
+    )
+
+
+class PredictorSpec(Section):
+    degree: Degree | tuple[Degree, Degree] = Field(
+        1, description="Polynomial degree of the RLS features (0–4): one for both axes, or [degree_x, degree_y]."
+    )
+    omega: Annotated[Num, Field(ge=0, le=50)] | Literal["auto", "path"] = Field(
+        "auto",
+        description="Angular frequency of the cos/sin features (rad/s); 0 drops them; auto estimates it.",
+    )
+    oscillation: Literal["both", "x", "y", "circle"] = Field(
+        "both",
+        description="Where the cos/sin pair goes: both axes (the paper's), x or y only, or one rotating pair "
+        "shared by x and y (a circle).",
+    )
+    lam: Annotated[Num, Field(gt=0, le=1)] = Field(1.0, description="RLS forgetting factor λ, 0 < λ ≤ 1.")
+    delta: Annotated[Num, Field(gt=0)] = Field(1e8, description="Initial covariance P(0) = δ·I.")
+    converge_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
+        0.002, description="Converged when the predicted path moves less than this between updates (m)."
+    )
+    min_observations: Annotated[Int, Field(ge=3, le=1000)] = Field(
+        10, description="Observations before convergence may be declared."
+    )
+    horizon: Annotated[Num, Field(gt=0, le=30)] = Field(
+        1.5, description="Convergence is judged on the prediction from now to this far ahead (s)."
+    )
+    converge_std: Annotated[Num, Field(gt=0, le=0.1)] | None = Field(
+        0.003,
+        description="Converged also needs the prediction's standard error (from the fit's covariance and residuals) "
+        "below this over the horizon (m); null: the paper's test alone.",
+    )
+
+    @field_validator("degree", mode="before")
+    @classmethod
+    def _degree(cls, value: Any) -> int | tuple[int, int]:
+        def ok(v: Any) -> bool:
+            return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 4
+
+        if ok(value):
+            return value
+        if isinstance(value, list | tuple) and len(value) == 2 and all(ok(v) for v in value):
+            return (value[0], value[1])
+        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {value!r}")
+
+
+class PlannerSpec(Section):
+    horizon: Annotated[Num, Field(gt=0, le=120)] = Field(30.0, description="Planning timeline length (s).")
+    dt: Annotated[Num, Field(gt=0, le=1)] = Field(0.01, description="Planning timeline step (s).")
+    k: Annotated[Int, Field(ge=1, le=256)] = Field(8, description="IK candidates sampled per plan.")
+    spacing: Annotated[Num, Field(gt=0, le=0.5)] = Field(
+        0.02, description="Distance between consecutive candidates along the predicted path (m)."
+    )
+    ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(0.05, description="IK time limit per candidate, m (s).")
+    ik_solver: Literal["pybullet", "trac_ik"] = Field(
+        "pybullet", description="IK solver: PyBullet's, or TRAC-IK (optional extra .[tracik]); both verified by FK."
+    )
+    ik_solvers: Annotated[Int, Field(ge=1, le=64)] = Field(
+        4,
+        description="Kinematic solvers in the IK pool; candidates are solved in batches of this size.",
+    )
+    tpose_table: Literal["auto"] | str = Field(
+        "auto", description="t_pose table: a tpose.csv path, or auto (find or build a cached one)."
+    )
+    compute_time: Literal["model", "measured"] = Field(
+        "model",
+        description="Charge compute to the sim clock by a fixed model (deterministic) or by wall time.",
+    )
+    ik_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.002, description="Sim time charged per IK call under compute_time: model (s)."
+    )
+    plan_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.005,
+        description="Sim time charged per planning pass (fit + timeline) under compute_time: model (s).",
+    )
+    margin: Annotated[Num, Field(ge=0, le=5)] = Field(
+        0.05, description="Slack required between the arm's arrival and the object's (s)."
+    )
+    refine_arrival: Annotated[bool, Strict()] = Field(
+        True,
+        description="Keep observing during the approach and re-time the close to the latest predicted arrival "
+        "(false: close at the planned time, as in the paper).",
+    )
+
+
+class GripperSpec(Section):
+    max_opening: Annotated[Num, Field(gt=0, le=0.2)] = Field(0.08, description="Finger opening when open (m).")
+    velocity: Annotated[Num, Field(gt=0, le=1)] = Field(
+        0.1, description="Closing speed of the opening (m/s); t_gripper = (max_opening − size)/velocity."
+    )
+    force: Annotated[Num, Field(gt=0, le=200)] = Field(30.0, description="Force per finger (N).")
+
+
+class EvaluateSpec(Section):
+    trials: Annotated[Int, Field(ge=1, le=100000)] = Field(25, description="Trials per evaluation.")
+    start_jitter: Annotated[Num, Field(ge=0, le=0.2)] = Field(
+        0.02, description="Uniform jitter of the start along the path, ± this (m)."
+    )
+
+
+class ExperimentSpec(Section):
+    name: Annotated[str, Strict(), Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$", max_length=80)] = Field(
+        "experiment", description="Name of the study; the default run folder is results/<name>/<command>/."
+    )
+    seed: Annotated[Int, Field(ge=0, lt=2**32)] = Field(0, description="Base seed; trial i uses (seed, i).")
+    robot: Literal["panda", "fetch"] = Field("panda", description="Robot model.")
+    sim: SimSpec = SimSpec()
+    scene: SceneSpec = SceneSpec()
+    arm: ArmSpec = ArmSpec()
+    object: ObjectSpec = ObjectSpec()
+    path: PathSpec = LinearPathSpec()
+    observer: ObserverSpec = ObserverSpec()
+    predictor: PredictorSpec = PredictorSpec()
+    planner: PlannerSpec = PlannerSpec()
+    gripper: GripperSpec = GripperSpec()
+    evaluate: EvaluateSpec = EvaluateSpec()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _linear_by_default(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("path"), dict) and "type" not in data["path"]:
+            data = {**data, "path": {"type": "linear", **data["path"]}}
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ExperimentSpec:
+        if self.gripper.max_opening <= self.object.size:
+            raise ValueError(f"gripper.max_opening: must exceed object.size = {self.object.size} m")
+        limits = {"x": self.scene.table_x, "y": self.scene.table_y}
+        for key, axis, (a, b) in path_extent(self.path, self.object.size):
+            lo, hi = limits[axis]
+            if a < lo or b > hi:
+                raise ValueError(
+                    f"{key}: the path spans {axis} in [{a:.3f}, {b:.3f}] m, outside the table "
+                    f"scene.table_{axis} = [{lo}, {hi}]"
+                )
+        px, py = self.arm.pregrasp
+        if not (limits["x"][0] <= px <= limits["x"][1] and limits["y"][0] <= py <= limits["y"][1]):
+            raise ValueError("arm.pregrasp: must lie over the table")
+        return self
