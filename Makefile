@@ -43,9 +43,8 @@ reproduce: $(STAMP) ## Regenerate results/ from experiments/ (sweep, evaluations
 bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
 	$(BIN)/python -m bench
 
-docs: $(STAMP) ## Regenerate the spec reference in README.md from the schema
-	$(BIN)/python -c "import re, pathlib; from dgrasp.spec import reference_markdown as r; p = pathlib.Path('README.md'); \
-	p.write_text(re.sub(r'<!-- spec-reference:start -->.*<!-- spec-reference:end -->', lambda m: '<!-- spec-reference:start -->\n' + r() + '<!-- spec-reference:end -->', p.read_text(), flags=re.S))"
+docs: $(STAMP) ## Regenerate the README's generated blocks (spec reference, failure reasons) from the code
+	$(BIN)/python -m dgrasp.readme README.md
 
 clean: ## Remove the venv, caches and scratch outputs (keeps committed results/)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info bench.csv

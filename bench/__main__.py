@@ -116,6 +116,31 @@ def bench_trials() -> list[dict]:
     return out
 
 
+def bench_compute_charge() -> list[dict]:
+    """The compute model against the wall time of the same trials: what planner.ik_call_s stands for here."""
+    out = []
+    for name, sets in (("paper geometry", ()), ("dgrasp's linear", ())):
+        spec = load_spec(ROOT / "experiments" / ("paper.yaml" if name == "paper geometry" else "linear.yaml"), sets)
+        run_trial(spec, 0)
+        results = [run_trial(spec, i) for i in range(6)]
+        charged = sum(r.compute_charged_s for r in results)
+        wall = sum(r.compute_wall_s for r in results)
+        solves = sum(r.ik_solves for r in results)
+        out += [
+            row(f"compute charged by the model ({name}, 6 trials)", charged, "s", note=f"{solves} IK solves"),
+            row(
+                f"compute wall time of the same work ({name})", wall, "s", note=f"model / measured {charged / wall:.2f}"
+            ),
+            row(
+                f"wall time per charged IK solve ({name})",
+                wall / max(solves, 1),
+                "s",
+                note=f"model charges {spec.planner.ik_call_s:g} s",
+            ),
+        ]
+    return out
+
+
 def bench_camera() -> list[dict]:
     from dgrasp.sim.camera import PRESETS, Camera, CameraPose
     from dgrasp.sim.world import World
@@ -141,7 +166,7 @@ def bench_camera() -> list[dict]:
 
 def main() -> int:
     rows = []
-    for part in (bench_world, bench_ik, bench_rls, bench_trials, bench_camera):
+    for part in (bench_world, bench_ik, bench_rls, bench_compute_charge, bench_trials, bench_camera):
         rows += part()
         print(f"{part.__name__}: done", file=sys.stderr, flush=True)
     frame = pd.DataFrame(rows)

@@ -186,6 +186,8 @@ def evaluate_cmd(
         evaluate.check_feasible(points)
     except SpecError as exc:
         raise fail(str(exc)) from None
+    for warning in evaluate.convergence_warnings(points):
+        typer.echo(warning, err=True)
     out_dir = _out_dir(out, s, "evaluate")
     result = evaluate.run_to_folder(
         s,

@@ -82,6 +82,13 @@ def check_feasible(points: Sequence[GridPoint], workers: int | None = None) -> N
             raise SpecError("spec" if not where else f"--grid {where}", "path", detail)
 
 
+def convergence_warnings(points: Sequence[GridPoint]) -> list[str]:
+    """One line per distinct setting whose predictor can never converge (printed before any trial runs)."""
+    from dgrasp.predict.setup import convergence_warning
+
+    return list(dict.fromkeys(w for p in points if (w := convergence_warning(p.spec))))
+
+
 def _reach_job(spec_json: str) -> tuple[bool, str]:
     from dgrasp.sim.reach import path_reach
 
@@ -113,6 +120,10 @@ def _failed_row(point: GridPoint, trial: int, reason: str, detail: str) -> dict:
         observations=0,
         frames=0,
         frames_missed=0,
+        frames_occluded=0,
+        frames_out_of_view=0,
+        frames_missed_watching=0,
+        ik_solves=0,
         plans=0,
         ik_candidates=0,
         ik_feasible=0,

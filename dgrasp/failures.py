@@ -38,8 +38,8 @@ MEANINGS = {
     Failure.NOT_CONVERGED: "the predictor never converged within the planning horizon, so no plan was made",
     Failure.NO_FEASIBLE_INTERCEPT: "the predictor converged, but no candidate could be reached in time before the "
     "object left the reachable window or the horizon ended",
-    Failure.IK_TIMEOUT: "every candidate of the last plan that might have been reached in time ran out of its IK "
-    "time budget (planner.ik_timeout, charged or measured)",
+    Failure.IK_TIMEOUT: "no plan was made, and candidates were refused because their IK ran out of its time budget "
+    "(planner.ik_timeout, in charged time): the time it took is why the object got away",
     Failure.MISSED: "the fingers closed, but the object was not between them (or it passed the waiting gripper)",
     Failure.DROPPED: "the object was grasped but slipped out during the lift or the hold",
     Failure.LOST_TRACK: "the tracking controller lost the object: it left the reachable region before the grasp",

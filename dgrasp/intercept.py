@@ -12,6 +12,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from dgrasp.compute import ComputeLedger
+
 
 @dataclass(frozen=True)
 class Reach:
@@ -22,6 +24,8 @@ class Reach:
     reason: str = ""
     wall_s: float = 0.0
     payload: Any = None
+    cost_s: float = 0.0  # sim time charged for this candidate's IK (s)
+    solves: int = 0  # IK solves made for it
 
 
 class ReachSolver(Protocol):
@@ -43,13 +47,17 @@ class Candidate:
 
 @dataclass(frozen=True)
 class InterceptPlan:
-    """The planner's decision at time `now`: the chosen candidate (None if none), all candidates tried, and cost."""
+    """The planner's decision at time `now`: the chosen candidate (None if none), all candidates tried, and cost.
+
+    `compute_s` is the sim time charged for the whole pass (fit, timeline and every IK solve); `solves` counts the
+    solves; `reason` says why nothing was chosen (it starts with "ik_timeout" when the IK budget was the cause).
+    """
 
     now: float
     chosen: Candidate | None
     candidates: tuple[Candidate, ...]
     compute_s: float
-    ik_calls: int
+    solves: int
     wall_s: float
     reason: str = ""
     payload: Any = None
@@ -58,31 +66,6 @@ class InterceptPlan:
     @property
     def ok(self) -> bool:
         return self.chosen is not None
-
-
-@dataclass(frozen=True)
-class ComputeModel:
-    """How planning time is charged to the sim clock (s).
-
-    `model`: a fixed `plan_call_s` per pass plus `ik_call_s` per batch of `solvers` IK calls (deterministic).
-    `measured`: the wall time of the pass, with each batch of IK calls costing its slowest member (a pool of
-    `solvers` solvers working in parallel).
-    """
-
-    mode: str
-    plan_call_s: float
-    ik_call_s: float
-    solvers: int
-
-    def expected(self, calls: int) -> float:
-        """The modelled charge of a pass with `calls` IK calls (s), used to pre-filter candidates."""
-        return self.plan_call_s + self.ik_call_s * -(-calls // self.solvers)
-
-    def charge(self, fit_wall: float, ik_walls: Sequence[float]) -> float:
-        batches = [ik_walls[i : i + self.solvers] for i in range(0, len(ik_walls), self.solvers)]
-        if self.mode == "model":
-            return self.plan_call_s + self.ik_call_s * len(batches)
-        return fit_wall + sum(max(b) for b in batches)
 
 
 def path_headings(points: np.ndarray) -> np.ndarray:
@@ -110,7 +93,7 @@ class InterceptPlanner:
     spacing: float
     margin: float
     reach: ReachSolver
-    compute: ComputeModel
+    compute: ComputeLedger
     in_workspace: Callable[[np.ndarray], np.ndarray] = field(default=lambda p: np.ones(len(p), bool))
     bias: float = 0.0  # learnt excess of planned move times over the table (s); grows when candidates arrive late
     object_size: float | None = None  # cube edge (m); with `opening`, enables the approach-corridor check
@@ -118,75 +101,66 @@ class InterceptPlanner:
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
 
     def plan(self, now: float, predict: Callable[[np.ndarray], np.ndarray], spent: float = 0.0) -> InterceptPlan:
-        start = time.perf_counter()
+        """Plan at trial time `now` (s) from the prediction `predict(T) -> (N, 2)`; `spent` is compute already
+        charged since `now` (s). Every charge goes to `compute` (the trial's ledger)."""
+        start, mark = time.perf_counter(), self.compute.charged_s
         T = np.arange(0.0, self.horizon + self.dt / 2, self.dt)
         T = T[T > now]
         if len(T) < 2:
-            return InterceptPlan(now, None, (), 0.0, 0, 0.0, "horizon reached")
+            self.compute.charge_pass(time.perf_counter() - start)
+            return self._none(now, start, mark, "horizon reached")
         P = np.asarray(predict(T), dtype=float)
         headings = path_headings(P)
         tp = np.asarray(self.t_pose(P[:, 1]), dtype=float) + self.bias
-        left = T - (now + spent + self.compute.expected(self.k) + tp + self.t_gripper)
+        arrive = now + spent + self.compute.model.expected(self.k) + tp
         usable = np.isfinite(tp) & np.isfinite(P).all(axis=1) & self.in_workspace(P)
-        ok = usable & (left > self.margin)
-        fit_wall = time.perf_counter() - start
+        ok = usable & (T - (arrive + self.t_gripper) > self.margin)
+        picks = self._sample(T, P, headings, ok, arrive) if ok.any() else []
+        self.compute.charge_pass(time.perf_counter() - start)
         if not ok.any():
             reason = "no point with time left" if usable.any() else "prediction never within reach"
-            charged = self.compute.charge(fit_wall, [])
-            return InterceptPlan(now, None, (), charged, 0, time.perf_counter() - start, reason, predicted=P)
-        arrive = now + spent + self.compute.expected(self.k) + tp
-        picks = self._sample(T, P, headings, ok, arrive)
+            return self._none(now, start, mark, reason, P)
         if not picks:
-            charged = self.compute.charge(fit_wall, [])
-            return InterceptPlan(
-                now,
-                None,
-                (),
-                charged,
-                0,
-                time.perf_counter() - start,
-                "the object would run into a finger at every point in time",
-                predicted=P,
-            )
-        candidates, walls, payloads = [], [], []
-        for i in picks:
-            xy = (float(P[i, 0]), float(P[i, 1]))
-            answer = self.reach(np.array(xy), float(headings[i]))
-            walls.append(answer.wall_s)
-            payloads.append(answer.payload)
-            candidates.append(
-                Candidate(
-                    float(T[i]),
-                    xy,
-                    float(headings[i]),
-                    float(tp[i]),
-                    float(left[i]),
-                    answer.feasible,
-                    answer.duration,
-                    float("nan"),
-                    answer.reason,
-                )
-            )
-        charged = self.compute.charge(fit_wall, walls)
+            return self._none(now, start, mark, "the object would run into a finger at every point in time", P)
+        tried = [self._try(i, T, P, headings, tp, arrive) for i in picks]
+        charged = self.compute.charged_s - mark
         final, chosen, payload = [], None, None
-        for i, c, p in zip(picks, candidates, payloads, strict=True):
-            exact_left = c.t - (now + spent + charged + c.t_pose + self.t_gripper) if c.feasible else float("nan")
-            if c.feasible and not exact_left > self.margin:
-                c = _with(c, feasible=False, time_left=exact_left, reason="arrives too late")
-            elif c.feasible and self._blocked(i, T, P, headings, now + spent + charged + c.t_pose):
-                c = _with(c, feasible=False, time_left=exact_left, reason="the object would run into a finger")
-            else:
-                c = _with(c, time_left=exact_left, reason=c.reason or "")
+        for i, (c, answer) in zip(picks, tried, strict=True):
+            c = self._judge(c, i, T, P, headings, now + spent + charged)
             final.append(c)
             if chosen is None and c.feasible:
-                chosen, payload = c, p
-        excess = [c.t_pose - c.t_pose_table for c in candidates if c.feasible]
+                chosen, payload = c, answer.payload
+        excess = [c.t_pose - c.t_pose_table for c, _ in tried if c.feasible]
         if chosen is None and excess and max(excess) > 0:
             self.bias += max(excess) + self.dt
-        reason = "" if chosen else "no candidate reachable in time"
-        return InterceptPlan(
-            now, chosen, tuple(final), charged, len(picks), time.perf_counter() - start, reason, payload, P
-        )
+        solves = sum(answer.solves for _, answer in tried)
+        reason = "" if chosen else _no_choice_reason(final)
+        wall = time.perf_counter() - start
+        return InterceptPlan(now, chosen, tuple(final), charged, solves, wall, reason, payload, P)
+
+    def _none(self, now, start, mark, reason, P=None) -> InterceptPlan:
+        predicted = np.empty((0, 2)) if P is None else P
+        charged = self.compute.charged_s - mark
+        return InterceptPlan(now, None, (), charged, 0, time.perf_counter() - start, reason, predicted=predicted)
+
+    def _try(self, i: int, T, P, headings, tp, arrive) -> tuple[Candidate, Reach]:
+        """Solve IK for timeline point i: the candidate as the reach solver sees it, and its answer."""
+        xy = (float(P[i, 0]), float(P[i, 1]))
+        answer = self.reach(np.array(xy), float(headings[i]))
+        left = float(T[i] - (arrive[i] + self.t_gripper))
+        c = Candidate(float(T[i]), xy, float(headings[i]), float(tp[i]), left, answer.feasible, answer.duration)
+        return _with(c, reason=answer.reason), answer
+
+    def _judge(self, c: Candidate, i: int, T, P, headings, ready: float) -> Candidate:
+        """A feasible candidate's time left with its planned move time, the arm ready to move at `ready` (s)."""
+        if not c.feasible:
+            return c
+        exact_left = c.t - (ready + c.t_pose + self.t_gripper)
+        if not exact_left > self.margin:
+            return _with(c, feasible=False, time_left=exact_left, reason="arrives too late")
+        if self._blocked(i, T, P, headings, ready + c.t_pose):
+            return _with(c, feasible=False, time_left=exact_left, reason="the object would run into a finger")
+        return _with(c, time_left=exact_left, reason="")
 
     def _blocked(self, i: int, T: np.ndarray, P: np.ndarray, headings: np.ndarray, arrive: float) -> bool:
         """Whether the object, on its way to point i, would run into a finger of the open, waiting gripper.
@@ -249,6 +223,14 @@ def _overlap(centres: np.ndarray, angles: np.ndarray, half: np.ndarray, centre, 
 
 def _with(c: Candidate, **changes) -> Candidate:
     return Candidate(**{**c.__dict__, **changes})
+
+
+def _no_choice_reason(candidates: Sequence[Candidate]) -> str:
+    """Why a pass chose nothing: "ik_timeout" when every candidate that failed IK ran out of its budget."""
+    unsolved = [c for c in candidates if c.reason not in ("arrives too late", "the object would run into a finger")]
+    if unsolved and all(c.reason.startswith("ik_timeout") for c in unsolved):
+        return "ik_timeout: every candidate ran out of its IK time budget (planner.ik_timeout)"
+    return "no candidate reachable in time"
 
 
 def arrival_time(predict: Callable[[np.ndarray], np.ndarray], point, t_guess: float, window: float, dt: float) -> float:

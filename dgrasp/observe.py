@@ -28,16 +28,21 @@ class _Observer:
         self.next_t = 0.0
         self.frames = 0
         self.misses = 0
+        self.occluded = 0
+        self.out_of_view = 0
         self.errors: list[float] = []
 
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
 
     def stats(self) -> dict:
-        """Perception columns of trials.csv: frames taken, frames without the object, mean position error (m)."""
+        """Perception columns of trials.csv: frames taken, frames without the object and why (hidden by another
+        body, or out of the image), mean position error (m)."""
         return {
             "frames": self.frames,
             "frames_missed": self.misses,
+            "frames_occluded": self.occluded,
+            "frames_out_of_view": self.out_of_view,
             "obs_error_mean": float(np.mean(self.errors)) if self.errors else float("nan"),
         }
 
@@ -84,6 +89,8 @@ class CameraObserver(_Observer):
         cost = time.perf_counter() - start if self.measured else self.spec.observer.frame_s
         if sighting.position is None:
             self.misses += 1
+            self.occluded += sighting.reason == "occluded"
+            self.out_of_view += sighting.reason != "occluded"
             return None
         x, y = sighting.position[:2]
         if self.noise_std > 0:

@@ -17,6 +17,10 @@ EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
 SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
 CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
+# How slow may planning be? Per-solve IK cost from dgrasp's measured 0.5 ms to the paper's TRAC-IK mean of 94 ms; the
+# IK budget per candidate is raised to 2 s so that only the charged time, not the timeout, decides.
+COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
+COST_SETS = ("planner.ik_timeout=2",)
 
 
 @dataclass(frozen=True)
@@ -39,7 +43,9 @@ STUDIES = (
     Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),
     Study("linear.yaml", "ablations/k", ("planner.k=1,4,16",), ("path.speed=0.3",)),
     Study("linear.yaml", "ablations/noise", ("observer.noise_std=0,0.002,0.005",), ("path.speed=0.3",)),
-    Study("circular.yaml", "ablations/omega", ("predictor.omega=path,auto",), ("path.speed=0.2",)),
+    Study("circular.yaml", "ablations/omega", ("predictor.omega=path,auto",), ("path.speed=0.2",)),  # path: ω given
+    Study("paper.yaml", "compute-cost/paper", (COSTS, "path.speed=0.1,0.3"), COST_SETS),
+    Study("linear.yaml", "compute-cost/dgrasp", (COSTS, "path.speed=0.1,0.3"), COST_SETS),
     Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
     Study("circular.yaml", "camera-circular", (), CAMERA),
     Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
@@ -60,6 +66,8 @@ def run_study(study: Study, workers: int | None) -> None:
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
     points = evaluate.grid_points(spec, study.grid)
     evaluate.check_feasible(points, workers)
+    for warning in evaluate.convergence_warnings(points):
+        print(f"{study.out}: {warning}", flush=True)
     argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(RESULTS / study.out)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
     result = evaluate.run_to_folder(spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv)

@@ -19,7 +19,7 @@ from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_json
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
 from dgrasp.timing import TPoseTable
 
-TABLE_FORMAT = 1  # bump when the sweep's method changes, so cached tables are rebuilt
+TABLE_FORMAT = 2  # bump when the sweep's method changes, so cached tables are rebuilt
 AUTO_RANGE = (0.7, -0.7)  # y range of auto-built tables (m); unreachable points are kept as NaN
 AUTO_STEP = 0.01
 

@@ -15,10 +15,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from dgrasp import paths
+from dgrasp.compute import ComputeLedger
+from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, arrival_time
 from dgrasp.observe import make_observer
-from dgrasp.predict import PathPredictor
+from dgrasp.predict.setup import predictor_for
 from dgrasp.spec import ExperimentSpec
 from dgrasp.timing import gripper_close_time
 
@@ -52,6 +53,8 @@ class TrialResult:
     ik_candidates: int
     ik_feasible: int
     compute_charged_s: float
+    ik_solves: int
+    compute_wall_s: float
     t_pose_planned: float
     t_arrival_planned: float
     t_arrival_refined: float
@@ -62,6 +65,9 @@ class TrialResult:
     omega: float
     frames: int
     frames_missed: int
+    frames_occluded: int
+    frames_out_of_view: int
+    frames_missed_watching: int
     obs_error_mean: float
     sim_s: float
     wall_s: float
@@ -80,7 +86,7 @@ class TrialResult:
         return out
 
 
-WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s")
+WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
 
 
 @dataclass(frozen=True)
@@ -116,11 +122,13 @@ def run_trial(spec: ExperimentSpec, trial: int, recorder=None, example: bool = F
         run.go()
     except WorldError as exc:
         if exc.reason == "diverged":
-            run.fail("diverged", exc.detail)
+            run.fail(Failure.DIVERGED, exc.detail)
         elif run.plan is None:
-            run.fail("no_feasible_intercept", f"the object left the table before an intercept was found ({exc.detail})")
+            run.fail(run.no_plan_reason(), f"the object left the table before an intercept was found ({exc.detail})")
+        elif run.phase == "lifting":
+            run.fail(Failure.DROPPED, f"the object left the table during the lift ({exc.detail})")
         else:
-            run.fail("missed", f"the object left the table ({exc.detail})")
+            run.fail(Failure.MISSED, f"the object left the table ({exc.detail})")
     finally:
         run.close()
     return run.result(time.perf_counter() - wall0)
@@ -161,9 +169,11 @@ class _Trial:
         self.success = False
         self.grasp_time = np.nan
         self.plan: InterceptPlan | None = None
+        self.last_reason = ""
         self.plans = 0
         self.ik_candidates = self.ik_feasible = 0
-        self.compute_charged = 0.0
+        self.ledger = ComputeLedger(self.res.compute_model())
+        self.ik = self.res.charged_ik(self.ledger)
         self.plan_wall = 0.0
         self.t_converged = np.nan
         self.t_arrival_refined = np.nan
@@ -173,20 +183,10 @@ class _Trial:
         self.actual_at_intercept: np.ndarray | None = None
         self.t_end = np.nan
         self.corrections = 0
-        p = spec.predictor
-        self.predictor = PathPredictor(
-            degree=tuple(p.degree) if isinstance(p.degree, tuple) else p.degree,
-            omega=paths.path_omega(spec.path) if p.omega == "path" else p.omega,
-            oscillation=p.oscillation,
-            lam=p.lam,
-            delta=p.delta,
-            converge_tol=p.converge_tol,
-            min_observations=p.min_observations,
-            horizon=p.horizon,
-            converge_std=p.converge_std,
-        )
+        self.predictor = predictor_for(spec)
         self.observer = make_observer(spec, rng, self.world)
         self.pending: list = []  # observations taken, not yet available (perception time charged)
+        self.missed_watching = 0
         self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
 
     # -- stepping with bookkeeping --------------------------------------------------------------------------
@@ -200,6 +200,8 @@ class _Trial:
             obs = self.observer.observe(self.world)
             if obs is not None:
                 self.pending.append(obs)
+            elif self.phase in ("observing", "thinking"):
+                self.missed_watching += 1  # the arm is still parked: a miss here is perception's own
         while self.pending and self.pending[0].ready <= t + 1e-9:
             obs = self.pending.pop(0)
             self.predictor.update(obs.t, obs.x, obs.y)
@@ -208,7 +210,7 @@ class _Trial:
         if self.plan is not None and self.plan.chosen is not None:
             self._track_object(t)
         if t > self.spec.sim.max_sim_s:
-            raise _Stop("timeout", f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
+            raise _Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
 
     def view(self) -> TrialView:
         plan = self.plan
@@ -233,10 +235,10 @@ class _Trial:
         for body, what in ((w.carrier.body, "the carrier"), (w.table, "the table")):
             link = w.arm_touches(body)
             if link:
-                raise _Stop("collision", f"{link} touched {what} at t = {w.t:.3f} s")
+                raise _Stop(Failure.COLLISION, f"{link} touched {what} at t = {w.t:.3f} s")
         link = w.arm_touches(w.object) if self.phase in ("moving", "descending") else ""
         if link:
-            raise _Stop("collision", f"{link} hit the object while {self.phase} at t = {w.t:.3f} s")
+            raise _Stop(Failure.COLLISION, f"{link} hit the object while {self.phase} at t = {w.t:.3f} s")
 
     # -- the trial ------------------------------------------------------------------------------------------
 
@@ -254,33 +256,46 @@ class _Trial:
         moves.open_gripper(world, spec)
         self.run_until(0.0)
         self.phase = "observing"
-        planner = res.planner(spec, self.t_gripper)
+        planner = res.planner(spec, self.t_gripper, self.ledger)
         observed = 0
         while True:
             self.step()
             if self.predictor.n == observed or not self.predictor.converged():
                 observed = self.predictor.n if self.predictor.converged() else observed
                 if world.t >= spec.planner.horizon:
-                    raise _Stop("no_feasible_intercept", "no intercept found within the planning horizon")
+                    raise _Stop(self.no_plan_reason(), self.last_reason or "no intercept within the planning horizon")
                 continue
             observed = self.predictor.n
             if np.isnan(self.t_converged):
                 self.t_converged = world.t
             plan = planner.plan(world.t, self.predictor.predict)
             self.plans += 1
-            self.ik_candidates += plan.ik_calls
+            self.ik_candidates += len(plan.candidates)
             self.ik_feasible += sum(c.feasible for c in plan.candidates)
-            self.compute_charged += plan.compute_s
             self.plan_wall += plan.wall_s
-            self.phase = "thinking"
-            self.run_until(world.t + plan.compute_s)
-            self.phase = "observing"
+            self.last_reason = plan.reason
+            self.think(plan.compute_s)
             if plan.ok:
                 self.plan = plan
                 break
             if world.t >= spec.planner.horizon:
-                raise _Stop("no_feasible_intercept", plan.reason or "no intercept within the horizon")
+                raise _Stop(self.no_plan_reason(), plan.reason or "no intercept within the horizon")
         self._execute(plan)
+
+    def think(self, seconds: float) -> None:
+        """Let the world run for `seconds` of charged compute before the decision takes effect."""
+        phase, self.phase = self.phase, "thinking"
+        self.run_until(self.world.t + seconds)
+        self.phase = phase
+
+    def no_plan_reason(self) -> Failure:
+        """Why no plan was chosen: never converged; candidates refused by their IK budget in some pass (the time it
+        wasted is the cause of what followed); or no intercept in time."""
+        if np.isnan(self.t_converged):
+            return Failure.NOT_CONVERGED
+        if self.last_reason.startswith("ik_timeout") or self.ledger.timeouts:
+            return Failure.IK_TIMEOUT
+        return Failure.NO_FEASIBLE_INTERCEPT
 
     def _execute(self, plan: InterceptPlan) -> None:
         from dgrasp.sim import moves
@@ -307,14 +322,18 @@ class _Trial:
         self._measure_close(c, point)
         self.run_until(world.t + CLOSE_SETTLE)
         if not moves.object_in_hand(world, spec):
-            raise _Stop("missed", "the object was not between the fingers when they closed")
+            raise _Stop(Failure.MISSED, "the object was not between the fingers when they closed")
+        before = self.ledger.charged_s
+        lift = moves.plan_lift(world, self.ik, spec, c.xy, grasp.yaw, grasp.target[2])
+        self.run_until(world.t + self.ledger.charged_s - before)  # the fingers hold while the lift is planned
         self.phase = "lifting"
-        if not moves.lift(world, self.res.ik, spec, c.xy, grasp.yaw, grasp.target[2], step=self.step).ok:
-            raise _Stop("unreachable_lift", "no IK for the lift")
+        if not lift.ok:
+            raise _Stop(Failure.UNREACHABLE_LIFT, "no IK for the lift")
+        moves.execute(world, lift.motion, step=self.step)
         t_lifted = world.t
         self.run_until(world.t + LIFT_HOLD)
         if not moves.held(world, spec):
-            raise _Stop("dropped", "the object slipped out during the lift")
+            raise _Stop(Failure.DROPPED, "the object slipped out during the lift")
         self.success, self.grasp_time = True, t_lifted
 
     def _record_decision(self, plan: InterceptPlan) -> None:
@@ -350,15 +369,16 @@ class _Trial:
                     and np.linalg.norm(crossing - point) > CORRECT_TOL
                     and not world.arm.moving(world.t)
                 ):
+                    before = self.ledger.charged_s
                     move = moves.plan_transfer(
                         world.arm,
-                        self.res.ik,
+                        self.ik,
                         world.arm.hold_q,
                         (*crossing, grasp.target[2]),
                         grasp.yaw,
                         both_yaws=False,
                     )
-                    start = world.t + self.res.compute_charge(1)
+                    start = world.t + self.ledger.charged_s - before
                     if move.ok and start + move.duration < t_arrive - self.t_gripper:
                         world.arm.follow(move.motion, start)
                         point, self.corrections = crossing, self.corrections + 1
@@ -381,9 +401,9 @@ class _Trial:
             self.example.append(("object", self.world.t, float(obj[0]), float(obj[1]), ""))
             self.example.append(("gripper", self.world.t, float(hand[0]), float(hand[1]), ""))
 
-    def fail(self, reason: str, detail: str) -> None:
+    def fail(self, reason: Failure, detail: str) -> None:
         if not self.failure:
-            self.failure, self.detail = reason, detail
+            self.failure, self.detail = Failure(reason).value, detail
             self.success = False
 
     def close(self) -> None:
@@ -419,7 +439,9 @@ class _Trial:
             plans=self.plans,
             ik_candidates=self.ik_candidates,
             ik_feasible=self.ik_feasible,
-            compute_charged_s=self.compute_charged,
+            compute_charged_s=self.ledger.charged_s,
+            ik_solves=self.ledger.solves,
+            compute_wall_s=self.ledger.wall_s,
             t_pose_planned=c.t_pose if c else nan,
             t_arrival_planned=c.t if c else nan,
             t_arrival_refined=float(self.t_arrival_refined),
@@ -429,6 +451,7 @@ class _Trial:
             start_offset=self.offset,
             omega=float(omega) if omega is not None else nan,
             **self.observer.stats(),
+            frames_missed_watching=self.missed_watching,
             sim_s=float(self.t_end),
             wall_s=wall,
             detail=self.detail,
@@ -438,6 +461,6 @@ class _Trial:
 
 
 class _Stop(Exception):
-    def __init__(self, reason: str, detail: str):
+    def __init__(self, reason: Failure, detail: str):
         self.reason, self.detail = reason, detail
         super().__init__(f"{reason}: {detail}")

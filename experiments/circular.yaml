@@ -18,7 +18,7 @@ observer:
   noise_std: 0.002
 predictor:
   degree: 0
-  omega: path
+  omega: auto
   oscillation: circle
   converge_tol: 0.005
 evaluate:

@@ -20,7 +20,7 @@ observer:
   noise_std: 0.002
 predictor:
   degree: [0, 1]
-  omega: path
+  omega: auto
   oscillation: x
   converge_tol: 0.005
 evaluate:

@@ -64,5 +64,9 @@ def test_camera_trial_counts_frames_and_errors():
     spec = with_overrides(load_spec(EXPERIMENTS / "smoke.yaml"), ["observer.type=camera", "observer.noise_std=0"])
     result = run_trial(spec, 0)
     assert result.success, result.detail
-    assert result.frames > 10 and 0 <= result.frames_missed < result.frames
-    assert result.obs_error_mean < 0.003
+    assert result.frames > 10 and result.obs_error_mean < 0.003
+    # every miss has a cause, and the side camera sees the whole belt: the only misses are the arm hiding the cube
+    # once it has moved over it; while the robot only watches, no frame is missed
+    assert result.frames_missed == result.frames_occluded + result.frames_out_of_view
+    assert result.frames_out_of_view == 0 and result.frames_missed_watching == 0
+    assert result.frames_missed < result.frames / 2

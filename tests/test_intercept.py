@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
-from dgrasp.intercept import ComputeModel, InterceptPlanner, Reach, arrival_time, path_headings
+from dgrasp.compute import Budget, ComputeLedger, ComputeModel
+from dgrasp.intercept import InterceptPlanner, Reach, arrival_time, path_headings
+
+SOLVES = 3  # IK solves per candidate of the fake reach solvers
 
 
 def line(ts):
@@ -12,6 +15,8 @@ def line(ts):
 
 
 def planner(reach, tpose=lambda y: np.full(np.shape(y), 1.0), k=4, spacing=0.02, mode="model", margin=0.05):
+    ledger = ComputeLedger(ComputeModel(mode, plan_call_s=0.005, ik_call_s=0.002, solves_per_candidate=SOLVES))
+    reach.ledger = ledger
     return InterceptPlanner(
         t_pose=tpose,
         t_gripper=0.3,
@@ -21,8 +26,16 @@ def planner(reach, tpose=lambda y: np.full(np.shape(y), 1.0), k=4, spacing=0.02,
         spacing=spacing,
         margin=margin,
         reach=reach,
-        compute=ComputeModel(mode, plan_call_s=0.005, ik_call_s=0.002, solvers=2),
+        compute=ledger,
     )
+
+
+def charged(reach, ok, duration, reason="", payload=None):
+    """A Reach whose SOLVES solves (1 ms wall each) are charged to the planner's ledger, as the sim's solver does."""
+    before = reach.ledger.charged_s
+    for _ in range(SOLVES):
+        reach.ledger.charge_solve(0.001)
+    return Reach(ok, duration, reason, 0.001 * SOLVES, payload, reach.ledger.charged_s - before, SOLVES)
 
 
 def always(duration=1.0):
@@ -30,7 +43,7 @@ def always(duration=1.0):
 
     def reach(xy, yaw):
         calls.append((tuple(xy), yaw))
-        return Reach(True, duration, "", 0.001, payload=tuple(xy))
+        return charged(reach, True, duration, payload=tuple(xy))
 
     reach.calls = calls
     return reach
@@ -40,13 +53,13 @@ def test_earliest_point_with_time_left_is_chosen():
     reach = always(1.0)
     plan = planner(reach).plan(now=0.5, predict=line)
     # time left = t - (now + compute + t_pose + t_gripper) > margin
-    compute = 0.005 + 0.002 * 2  # one pass, 4 calls on 2 solvers
+    compute = 0.005 + 0.002 * SOLVES * 4  # one pass, 4 candidates of SOLVES solves each, one after another
     earliest = 0.5 + compute + 1.0 + 0.3 + 0.05
     assert plan.ok
     assert plan.chosen.t == pytest.approx(np.ceil(earliest / 0.01 - 1e-9) * 0.01, abs=0.011)
     assert plan.chosen.t > earliest
     assert plan.compute_s == pytest.approx(compute)
-    assert plan.ik_calls == 4 and len(reach.calls) == 4
+    assert plan.solves == 4 * SOLVES and len(reach.calls) == 4 and len(plan.candidates) == 4
     assert plan.payload == plan.chosen.xy
 
 
@@ -61,7 +74,7 @@ def test_candidates_are_spaced_along_the_prediction():
 def test_unreachable_candidates_are_skipped():
     def reach(xy, yaw):
         ok = xy[1] < 0.2
-        return Reach(ok, 1.0 if ok else float("nan"), "" if ok else "unreachable", 0.001, payload=None)
+        return charged(reach, ok, 1.0 if ok else float("nan"), "" if ok else "unreachable")
 
     plan = planner(reach, k=16, spacing=0.01).plan(0.0, line)
     assert plan.ok and plan.chosen.xy[1] < 0.2
@@ -88,11 +101,39 @@ def test_horizon_reached():
     assert not plan.ok and plan.reason == "horizon reached"
 
 
-def test_measured_compute_charges_the_slowest_solve_of_each_batch():
-    model = ComputeModel("measured", plan_call_s=1.0, ik_call_s=1.0, solvers=2)
-    assert model.charge(0.01, [0.001, 0.003, 0.002]) == pytest.approx(0.01 + 0.003 + 0.002)
-    model = ComputeModel("model", plan_call_s=0.005, ik_call_s=0.002, solvers=2)
-    assert model.charge(123.0, [9.0, 9.0, 9.0]) == pytest.approx(0.005 + 2 * 0.002)
+def test_measured_compute_charges_every_solve_serially_and_model_a_fixed_cost_each():
+    measured = ComputeLedger(ComputeModel("measured", plan_call_s=1.0, ik_call_s=1.0))
+    for wall in (0.001, 0.003, 0.002):
+        measured.charge_solve(wall)
+    measured.charge_pass(0.01)
+    assert measured.charged_s == pytest.approx(0.01 + 0.001 + 0.003 + 0.002) and measured.solves == 3
+    model = ComputeLedger(ComputeModel("model", plan_call_s=0.005, ik_call_s=0.002))
+    for wall in (9.0, 9.0, 9.0):
+        model.charge_solve(wall)
+    model.charge_pass(123.0)
+    assert model.charged_s == pytest.approx(0.005 + 3 * 0.002)
+    assert model.wall_s == pytest.approx(27.0 + 123.0)
+
+
+def test_an_ik_budget_admits_whole_modelled_solves_and_charges_a_timeout_up_to_its_limit():
+    ledger = ComputeLedger(ComputeModel("model", plan_call_s=0.0, ik_call_s=0.002))
+    budget = Budget(ledger, 0.005)
+    done = 0
+    while budget.allows_another():
+        ledger.charge_solve(0.0)
+        done += 1
+    assert done == 2  # a third solve would take the candidate to 6 ms > 5 ms
+    budget.time_out()
+    budget.time_out()  # charged once
+    assert ledger.charged_s == pytest.approx(0.005) and ledger.timeouts == 1
+
+
+def test_a_plan_whose_candidates_all_time_out_says_ik_timeout():
+    def reach(xy, yaw):
+        return Reach(False, float("nan"), "ik_timeout: the candidate's IK time budget ran out", 0.0, None, 0.05, 1)
+
+    plan = planner(reach).plan(0.0, line)
+    assert not plan.ok and plan.reason.startswith("ik_timeout")
 
 
 def test_arrival_time_on_a_line_is_exact():

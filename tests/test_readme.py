@@ -1,14 +1,15 @@
-import re
+import pytest
 
-from dgrasp.spec import reference_markdown
+from dgrasp.readme import BLOCKS, block_pattern
 from tests.conftest import ROOT
 
 
-def test_readme_spec_reference_is_current():
+@pytest.mark.parametrize("name", list(BLOCKS))
+def test_readme_generated_blocks_are_current(name):
     readme = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- spec-reference:start -->\n(.*)<!-- spec-reference:end -->", readme, re.S)
-    assert block, "README.md lost its spec-reference markers"
-    assert block.group(1) == reference_markdown(), "run `make docs` to regenerate the README's spec reference"
+    block = block_pattern(name).search(readme)
+    assert block, f"README.md lost its {name} markers"
+    assert block.group(1) == BLOCKS[name](), "run `make docs` to regenerate the README's generated blocks"
 
 
 def test_readme_names_the_two_commands():

@@ -633,3 +633,35 @@ def test_predictor_omega_is_read_only():
     assert pred.omega == OMEGA_CIRCLE  # counter-clockwise until data say otherwise
     with pytest.raises(AttributeError):
         pred.omega = 1.0
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.95])
+def test_prediction_std_matches_monte_carlo(lam):
+    """Over 1000 noisy fits of a line (30 Hz, 2 mm, 1.5 s of data) the RMS prediction error 0.5 and 1.5 s ahead
+    is what prediction_std says, within ±15 % (for λ < 1 only with the sandwich covariance P S P)."""
+    rng = np.random.default_rng(1234)
+    t = np.arange(0.0, 1.5, 1 / 30)
+    horizons = t[-1] + np.array([0.5, 1.5])
+
+    def truth(ts):
+        return np.stack([0.6 + 0 * ts, 0.4 - 0.1 * ts], axis=-1)
+
+    errors, stds = [], []
+    for _ in range(1000):
+        fit = PathRLS((1, 1), 0.0, lam=lam)
+        for ti, (x, y) in zip(t, truth(t) + rng.normal(0.0, 0.002, (len(t), 2)), strict=True):
+            fit.update(ti, x, y)
+        errors.append(np.linalg.norm(fit.predict(horizons) - truth(horizons), axis=-1))
+        stds.append(fit.prediction_std(horizons))
+    empirical = np.sqrt(np.mean(np.square(errors), axis=0))
+    claimed = np.sqrt(np.mean(np.square(stds), axis=0))
+    assert np.all(np.abs(claimed / empirical - 1) < 0.15), (claimed, empirical)
+
+
+def test_a_negative_prediction_variance_is_an_error_not_a_zero():
+    fit = PathRLS((1, 1), 0.0)
+    for ti in np.arange(0.0, 1.0, 0.1):
+        fit.update(ti, 0.6 + 0.001 * np.sin(40 * ti), 0.4 - 0.1 * ti)
+    fit.S = -fit.S  # a covariance that lost its meaning (negative definite)
+    with pytest.raises(FloatingPointError, match="negative prediction variance"):
+        fit.prediction_std(np.array([1.5]))

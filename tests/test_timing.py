@@ -53,7 +53,28 @@ def test_polyline_passes_through_waypoints_within_limits():
             mid = (lo + hi) / 2
             lo, hi = (mid, hi) if traj.profile(mid)[0] < s else (lo, mid)
         assert np.allclose(traj.sample(hi)[0], w[k], atol=1e-6)
-    assert limits_respected(traj, V, A)[0]
+    assert limits_respected(traj, V, A) == (True, True)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_multi_point_moves_keep_velocity_and_acceleration_limits_everywhere(seed):
+    """Across the waypoints too: the path is C¹, so no velocity jump (an infinite acceleration) at a knot."""
+    rng = np.random.default_rng(seed)
+    w = np.cumsum(rng.normal(0.0, 0.3, (6, 3)), axis=0)
+    traj = Trapezoid.plan(w, V, A)
+    t = np.linspace(0, traj.duration, 20001)
+    _, qd = traj.sample(t)
+    qdd = np.gradient(qd, t, axis=0)
+    assert np.abs(qd).max(axis=0).max() <= 1.0 * V.max() and np.all(np.abs(qd) <= V * (1 + 1e-9))
+    assert np.all(np.abs(qdd[2:-2]) <= A * 1.02), (np.abs(qdd).max(axis=0) / A)
+
+
+def test_a_straight_pair_is_unchanged_by_the_curve():
+    w = [np.zeros(3), np.array([0.5, 0.2, -0.1])]
+    traj = Trapezoid.plan(w, V, A)
+    q, _ = traj.sample(np.linspace(0, traj.duration, 11))
+    s, _ = traj.profile(np.linspace(0, traj.duration, 11))
+    assert np.allclose(q, np.outer(s, w[1]), atol=1e-12)
 
 
 def test_zero_motion_has_zero_duration():

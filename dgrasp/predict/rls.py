@@ -82,6 +82,10 @@ class RLS:
         Number of observations (times) absorbed.
     cost : float
         Weighted residual cost plus prior term at θ, as above.
+    S : ndarray, shape (n_features, n_features)
+        Σₖ λ^(2(n−k)) ΦₖᵀΦₖ, so that the covariance of θ is σ² P S P.
+    weight : float
+        Σ λ^(n−k) over the scalar measurements (2n for paths and λ = 1).
     """
 
     def __init__(self, n_features: int, lam: float = 1.0, delta: float = 1e8):
@@ -97,6 +101,8 @@ class RLS:
         self.K = None
         self.n = 0
         self.cost = 0.0
+        self.S = np.zeros((self.n_features, self.n_features))  # Σ λ^(2(n−k)) φφᵀ: for the estimate's covariance
+        self.weight = 0.0  # Σ λ^(n−k) over scalar rows: the weighted number of measurements
 
     def absorb(self, rows, values) -> np.ndarray:
         """Absorb one observation: `rows` (m, n_features) or (n_features,), `values` (m,) or scalar.
@@ -117,6 +123,8 @@ class RLS:
             P = (self.P - np.outer(self.K, Pphi)) / lam  # P ← (P − KφᵀP) / λ
             self.P = 0.5 * (P + P.T)
             self.cost = lam * self.cost + lam * error * error / denom
+            self.S = lam * lam * self.S + np.outer(phi, phi)  # S ← λ'² S + φφᵀ
+            self.weight = lam * self.weight + 1.0
             errors[i] = error
             lam = 1.0
         self.n += 1
@@ -281,14 +289,20 @@ class PathRLS(RLS):
     def prediction_std(self, t) -> np.ndarray:
         """Standard error of the predicted position (m, 2-D RMS) at times t (s), shape t.shape.
 
-        sqrt(σ̂² · trace(Φ(t) P Φ(t)ᵀ)), with the noise variance σ̂² estimated from the weighted residual cost
-        over the effective number of scalar measurements minus the number of coefficients; inf while there are
-        too few measurements to estimate it.
+        The weighted estimate θ = P Σ λ^(n−k) φₖ yₖ has covariance σ² P S P with S = Σ λ^(2(n−k)) φₖφₖᵀ (the
+        sandwich; it is σ² P when λ = 1), so the prediction's is σ² trace(Φ(t) P S P Φ(t)ᵀ). The noise variance
+        σ̂² = cost / (Σ λ^(n−k) − trace(P S)) is unbiased for weighted residuals (2n − p when λ = 1). inf while
+        there are too few measurements to estimate it. A negative variance beyond rounding is an error, never a
+        zero that would pass a convergence test.
         """
         phi = self.features(t)
-        spread = np.einsum("...ij,jk,...ik->...", phi, self.P, phi)
-        n_eff = self.n if self.lam == 1 else (1 - self.lam**self.n) / (1 - self.lam)
-        dof = 2 * n_eff - self.n_features
-        if dof <= 0:
+        cov = self.P @ self.S @ self.P
+        cov = 0.5 * (cov + cov.T)
+        spread = np.einsum("...ij,jk,...ik->...", phi, cov, phi)
+        dof = self.weight - float(np.trace(self.P @ self.S))
+        if dof <= 1e-9 * max(self.weight, 1.0):
             return np.full(spread.shape, np.inf)
-        return np.sqrt(np.maximum(spread, 0.0) * max(self.cost, 0.0) / dof)
+        scale = np.einsum("...ij,...ij->...", phi, phi) * float(np.abs(np.diag(cov)).max())
+        if np.any(spread < -1e-9 * scale - 1e-300) or self.cost < 0:
+            raise FloatingPointError(f"negative prediction variance ({float(np.min(spread)):.3g}): P lost its rank")
+        return np.sqrt(np.clip(spread, 0.0, None) * self.cost / dof)

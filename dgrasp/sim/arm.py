@@ -73,6 +73,7 @@ class IKResult:
     iterations: int
     wall_s: float
     yaw: float = 0.0
+    timed_out: bool = False
 
 
 class IKSolver:
@@ -96,6 +97,7 @@ class IKSolver:
         self.rest = np.array([self.client.getJointState(self.body, i)[0] for i in self.movable])
         self.arm_lower = self.lower[self.arm_slots]
         self.arm_upper = self.upper[self.arm_slots]
+        self.calls = 0  # solve() calls made: what the compute ledger must have charged
 
     def close(self) -> None:
         if self.client is not None:
@@ -128,6 +130,7 @@ class IKSolver:
         or once `timeout` wall seconds have passed if given.
         """
         start = time.perf_counter()
+        self.calls += 1
         yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
         tries = [self._solve_one(position, y, seed, max_iterations, start, timeout) for y in yaws]
         return best_answer(tries, seed, time.perf_counter() - start)
@@ -184,6 +187,11 @@ def best_answer(tries: list[IKResult], seed: np.ndarray, wall: float) -> IKResul
     best = min(ok or tries, key=lambda r: np.abs(r.q - seed).max() if r.success else r.position_error)
     iterations = sum(r.iterations for r in tries)
     return IKResult(best.q, best.position_error, best.orientation_error, best.success, iterations, wall, best.yaw)
+
+
+def timed_out_answer(seed: np.ndarray, yaw: float) -> IKResult:
+    """The answer of a solve that was not made because the candidate's IK time budget ran out."""
+    return IKResult(np.asarray(seed, dtype=float), np.inf, np.inf, False, 0, 0.0, yaw, timed_out=True)
 
 
 def quaternion_angle(a, b) -> float:

@@ -67,7 +67,7 @@ class GraspPlan:
 
     @property
     def ik_calls(self) -> int:
-        return len(self.transfer.ik) + len(self.descent.ik)
+        return sum(not r.timed_out for r in (*self.transfer.ik, *self.descent.ik))
 
     @property
     def ik_wall_s(self) -> float:
@@ -88,6 +88,8 @@ def plan_transfer(
 ) -> MovePlan:
     """A straight joint-space move from q_start to the grasp frame at xyz pointing down at yaw."""
     result = ik.solve(xyz, yaw, np.asarray(q_start, dtype=float), timeout=timeout, both_yaws=both_yaws)
+    if result.timed_out:
+        return MovePlan(None, (result,), "ik_timeout: the candidate's IK time budget ran out")
     if not result.success:
         return MovePlan(
             None,
@@ -97,14 +99,26 @@ def plan_transfer(
     return MovePlan(arm.plan([q_start, result.q]), (result,))
 
 
+def vertical_waypoints(z_from: float, z_to: float) -> int:
+    """Waypoints of a vertical move, the start included: each after the start costs one IK solve."""
+    return max(2, int(np.ceil(abs(z_to - z_from) / VERTICAL_STEP)) + 1)
+
+
+def grasp_solves(hover: float, z_grasp: float) -> int:
+    """IK solves of one candidate grasp plan: the transfer to the hover pose, then one per descent waypoint."""
+    return 1 + vertical_waypoints(hover, z_grasp) - 1
+
+
 def plan_vertical(arm: Arm, ik: IKSolver, q_start, xy, z_from: float, z_to: float, yaw: float) -> MovePlan:
     """A Cartesian-straight vertical move of the grasp frame from z_from to z_to above (x, y)."""
-    n = max(2, int(np.ceil(abs(z_to - z_from) / VERTICAL_STEP)) + 1)
+    n = vertical_waypoints(z_from, z_to)
     q = np.asarray(q_start, dtype=float)
     waypoints, answers = [q], []
     for z in np.linspace(z_from, z_to, n)[1:]:
         result = ik.solve((xy[0], xy[1], z), yaw, q, both_yaws=False)
         answers.append(result)
+        if result.timed_out:
+            return MovePlan(None, tuple(answers), "ik_timeout: the candidate's IK time budget ran out")
         if not result.success:
             return MovePlan(
                 None, tuple(answers), f"unreachable: IK misses z = {z:.3f} m by {result.position_error * 1000:.1f} mm"
@@ -164,9 +178,14 @@ def object_in_hand(world: World, spec: ExperimentSpec) -> bool:
     return bool(abs(local[0]) < half + 0.01 and abs(local[1]) < half + 0.01 and abs(local[2]) < half + 0.02)
 
 
+def plan_lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float) -> MovePlan:
+    """The lift: the grasp frame straight up by spec.arm.lift_height from z_grasp, from the arm's joints now."""
+    return plan_vertical(world.arm, ik, world.arm.q(), xy, z_grasp, z_grasp + spec.arm.lift_height, yaw)
+
+
 def lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float, step=None) -> MovePlan:
-    """Lift the grasp frame straight up by spec.arm.lift_height from z_grasp, and run it."""
-    plan = plan_vertical(world.arm, ik, world.arm.q(), xy, z_grasp, z_grasp + spec.arm.lift_height, yaw)
+    """Plan the lift and run it at once (the static primitive; a trial charges the planning first)."""
+    plan = plan_lift(world, ik, spec, xy, yaw, z_grasp)
     if plan.ok:
         execute(world, plan.motion, step=step)
     return plan

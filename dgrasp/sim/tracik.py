@@ -121,6 +121,7 @@ class TracIKSolver(IKSolver):
         """Arm joints that put the grasp frame at `position` (m) pointing down with its x axis at `yaw` (rad); as
         IKSolver.solve. Of yaw and yaw + π, the successful answer nearer `seed` is kept."""
         start = time.perf_counter()
+        self.calls += 1
         seed = np.asarray(seed, dtype=float)
         yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
         budget = (DEFAULT_TIMEOUT if timeout is None else float(timeout)) / len(yaws)

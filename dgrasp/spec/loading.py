@@ -87,8 +87,27 @@ def _kind(parts: Sequence[str]) -> str:
     return "section"
 
 
+REMOVED = {  # keys that once existed: a clear error instead of "unknown key"
+    "planner.ik_solvers": "removed: IK solves run one after another and each is charged (planner.compute_time); "
+    "delete the key",
+}
+
+
+def _check_removed(data: dict, source: str) -> None:
+    for dotted, why in REMOVED.items():
+        node: Any = data
+        for part in dotted.split("."):
+            node = node.get(part, _MISSING) if isinstance(node, dict) else _MISSING
+        if node is not _MISSING:
+            raise SpecError(source, dotted, why)
+
+
+_MISSING = object()
+
+
 def validate_spec(data: dict, source: str) -> ExperimentSpec:
     """Validate a spec dict; raise SpecError naming `source`, the dotted key and what is allowed."""
+    _check_removed(data, source)
     try:
         return ExperimentSpec.model_validate(data)
     except ValidationError as exc:

@@ -15,6 +15,7 @@ from dgrasp.spec.paths import LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.types import Int, Num, Pair, Section
 
 Degree = Annotated[Int, Field(ge=0, le=4)]
+IK_CALL_S = 0.0005  # s per IK solve: the median of a solve on the reference machine (0.35–0.45 ms), rounded up
 
 
 class SimSpec(Section):
@@ -135,13 +136,13 @@ class PlannerSpec(Section):
     spacing: Annotated[Num, Field(gt=0, le=0.5)] = Field(
         0.02, description="Distance between consecutive candidates along the predicted path (m)."
     )
-    ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(0.05, description="IK time limit per candidate, m (s).")
+    ik_timeout: Annotated[Num, Field(gt=0, le=5)] = Field(
+        0.05,
+        description="IK time limit per candidate, m (s), in charged time: a candidate whose solves would exceed it "
+        "is refused as `ik_timeout`.",
+    )
     ik_solver: Literal["pybullet", "trac_ik"] = Field(
         "pybullet", description="IK solver: PyBullet's, or TRAC-IK (optional extra .[tracik]); both verified by FK."
-    )
-    ik_solvers: Annotated[Int, Field(ge=1, le=64)] = Field(
-        4,
-        description="Kinematic solvers in the IK pool; candidates are solved in batches of this size.",
     )
     tpose_table: Literal["auto"] | str = Field(
         "auto", description="t_pose table: a tpose.csv path, or auto (find or build a cached one)."
@@ -151,7 +152,9 @@ class PlannerSpec(Section):
         description="Charge compute to the sim clock by a fixed model (deterministic) or by wall time.",
     )
     ik_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
-        0.002, description="Sim time charged per IK call under compute_time: model (s)."
+        IK_CALL_S,
+        description="Sim time charged per IK solve (each verified by forward kinematics) under compute_time: model "
+        "(s); the default is the median measured on the reference machine, rounded up.",
     )
     plan_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
         0.005,
