@@ -1,6 +1,7 @@
 # A cube on a turntable: a circle of radius 0.15 m around (0.6, 0) at 0.1 m/s, counter-clockwise from 90°.
-# The circle model shares one rotating cos/sin pair between x and y; ω is the configured path's (speed/radius),
-# the fit learns centre, radius, phase and direction. predictor.omega: auto estimates ω too (needs ~3 s).
+# The circle model shares one rotating cos/sin pair between x and y; the robot is not told ω: it estimates it from
+# the observations (omega: auto) and the fit learns centre, radius, phase and direction. omega: path (ω given) is
+# the ablation in results/ablations/omega.
 name: circular
 seed: 0
 robot: panda

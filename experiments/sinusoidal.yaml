@@ -1,5 +1,6 @@
 # A cube on a steering carrier plate: along -y at 0.1 m/s while swaying in x, A = 0.08 m at 0.25 Hz.
-# x is fitted as a constant plus one cos/sin pair at the configured ω = 2π·0.25, y as a line.
+# x is fitted as a constant plus one cos/sin pair, y as a line; the robot is not told the sway's frequency: it
+# estimates ω from the observations (omega: auto).
 name: sinusoidal
 seed: 0
 robot: panda
