@@ -1,0 +1,106 @@
+"""The data layer of plots and report: run folders in, labelled and classified tables out."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from dgrasp import catalog
+from tests.conftest import ROOT
+
+FIXTURES = Path(__file__).parent / "fixtures" / "plots"
+RESULTS = ROOT / "results"
+CAMERA = "observer.type=camera, observer.noise_std=0, observer.rate_hz=30"
+
+
+@pytest.fixture(scope="module")
+def committed():
+    return catalog.find_sources([RESULTS])
+
+
+def test_the_camera_linear_label_names_every_key_that_differs(committed):
+    summary = catalog.combine(committed, "summary")
+    camera = summary[summary["source"] == "camera-linear"]
+    assert list(camera["setting"]) == [f"camera-linear 0.1 m/s, {CAMERA}", f"camera-linear 0.3 m/s, {CAMERA}"]
+    assert list(camera["geometry"]) == ["dgrasp", "dgrasp"]
+
+
+def test_labels_name_the_run_without_repeating_it(committed):
+    summary = catalog.combine(committed, "summary")
+    labels = dict(zip(summary["source"] + "|" + summary["speed"].astype(str), summary["setting"], strict=False))
+    assert labels["circular|0.1"] == "circular 0.1 m/s"
+    assert labels["paper|0.1"] == "paper (linear) 0.1 m/s"
+    assert labels["fetch-paper|0.1"] == "fetch-paper (linear) 0.1 m/s, robot=fetch"
+    assert set(summary.loc[summary["source"] == "ablations/lambda", "setting"]) == {
+        f"ablations/lambda (linear) 0.3 m/s, predictor.lam={lam}" for lam in ("0.9", "0.98", "1")
+    }
+    families = set(summary["family"])
+    assert "circular" in families and not [f for f in families if "circular: circular" in f]
+
+
+def test_labels_fall_back_to_the_grid_without_argv(tmp_path):
+    shutil.copytree(RESULTS / "camera-linear", tmp_path / "camera-linear")
+    run = tmp_path / "camera-linear" / "run.json"
+    data = json.loads(run.read_text())
+    del data["argv"]
+    run.write_text(json.dumps(data))
+    (source,) = catalog.find_sources([tmp_path / "camera-linear"])
+    assert source.run == catalog.RunInfo(command="evaluate") and not source.run.recorded
+    labels = catalog.setting_labels(source.summary, True, source)
+    assert list(labels) == ["camera-linear 0.1 m/s", "camera-linear 0.3 m/s"]
+    run.unlink()
+    (source,) = catalog.find_sources([tmp_path / "camera-linear"])
+    assert source.run == catalog.RunInfo()
+
+
+def test_labels_of_a_bare_csv_have_no_run():
+    summary = catalog.read_table(FIXTURES / "linear" / "summary.csv", "summary")
+    assert list(catalog.setting_labels(summary)) == ["linear 0.1 m/s", "linear 0.2 m/s"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (
+            ["dgrasp", "evaluate", "experiments/paper.yaml", "--set", "robot=fetch", "--grid=path.speed=0.1,0.3"],
+            catalog.RunInfo("evaluate", "paper.yaml", (("robot", "fetch"),), ("path.speed=0.1,0.3",)),
+        ),
+        (["/x/dgrasp/reproduce.py", "--workers", "2"], catalog.RunInfo()),
+        (
+            ["python", "-m", "dgrasp", "sweep-tpose", "/abs/tpose.yml", "--set=arm.hover=0.4"],
+            catalog.RunInfo(None, "tpose.yml", (("arm.hover", "0.4"),), ()),
+        ),
+    ],
+)
+def test_parse_argv(argv, expected):
+    assert catalog.parse_argv(argv) == expected
+
+
+def test_paper_geometry_from_the_resolved_spec(committed):
+    by_label = {s.label: s for s in committed}
+    paper, linear = by_label["paper"].spec, by_label["linear"].spec
+    assert catalog.geometry_differences(paper) == []
+    assert catalog.geometry_differences(paper, {"path.speed": 0.3}) == ["path.speed=0.3 (paper: 0.1)"]
+    assert catalog.layout_differences(paper, {"path.speed": 0.3}) == []
+    assert catalog.geometry_differences(linear) == ["path start y=0.7 (paper: 0.4)", "arm.hover=0.25 (paper: 0.5)"]
+    assert catalog.geometry_differences({"path": {"type": "linear"}})[0] == "path.x=not recorded (paper: 0.6)"
+    assert catalog.geometry_differences(None)[0] == "spec.yaml not recorded"
+    assert [catalog.sweep_geometry(by_label[s])[0] for s in ("tpose", "tpose-fetch")] == ["paper", "paper"]
+
+
+def test_trials_to_exceed_is_the_first_all_success_count_above_the_rate():
+    n = catalog.trials_to_exceed(0.96)
+    assert n == 93
+    assert catalog.wilson_interval(n, n)[0] > 0.96 >= catalog.wilson_interval(n - 1, n - 1)[0]
+    with pytest.raises(ValueError, match="rate 1"):
+        catalog.trials_to_exceed(1)
+
+
+def test_wilson_interval_matches_the_summary_fixture_and_evaluate():
+    from dgrasp.evaluate import wilson_interval as evaluate_wilson  # the one summary.csv is written with
+
+    low, high = catalog.wilson_interval(2, 3)
+    assert (round(low, 4), round(high, 4)) == (0.2077, 0.9385)
+    for k, n in ((0, 1), (3, 4), (24, 25), (25, 25), (7, 100)):
+        assert catalog.wilson_interval(k, n) == pytest.approx(evaluate_wilson(k, n), abs=1e-12)
