@@ -1,27 +1,72 @@
-"""results/README.md: every setting's numbers, dgrasp beside the paper's, and the figures, from the CSVs alone.
+"""results/README.md from the run folders alone (CSVs, spec.yaml, run.json): dgrasp beside the paper like for
+like, dgrasp's own settings, the compute-cost study, the failure reasons and the figures. `dgrasp report` and
+`make reproduce` both call `build_readme`.
 
-The output depends only on the inputs (no timestamps, no absolute paths), so a rerun gives the same file.
+The output depends only on the inputs (no timestamps, no absolute paths), so a rerun gives the same file; it
+never depends on rendering (figures are named from the data and linked when their PNG exists).
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
-from dgrasp.evaluate import wilson_interval
-from dgrasp.plots import PAPER, PAPER_PATH, PAPER_SPEED, Source, combine, paper_setting
+from dgrasp import plots
+from dgrasp.catalog import (
+    COMPUTE_KEY,
+    GEOMETRY_OWN,
+    GEOMETRY_PAPER,
+    GEOMETRY_TEXT,
+    PAPER,
+    SWEEP_TEXT,
+    NoResultsError,
+    Source,
+    combine,
+    compute_cost_table,
+    find_sources,
+    is_compute_cost,
+    labelled,
+    paper_rows,
+    sweep_geometry,
+)
+from dgrasp.compare import (
+    BEHIND,
+    TOLERANCE,
+    Comparison,
+    comparisons,
+    power_note,
+    rate_verdict,
+    setting_comparisons,
+    time_verdict,
+    tpose_comparisons,
+)
+from dgrasp.failures import markdown_list
+from dgrasp.markdown import NO_DATA, markdown_table, mean_std, reference_text, row_rate, settings_table, text
 from dgrasp.results import atomic_write_text
 
-TOLERANCE = 0.10  # a time within ±10 % of the paper's is "comparable"
-NO_DATA = "—"
-NOT_COMMITTED = (
-    "The PDFs and the animated GIFs are written by `make reproduce` next to the PNGs but are not committed (git "
-    "keeps the small PNGs and CSVs); run it to see them."
+__all__ = [
+    "Comparison",
+    "NoResultsError",
+    "build_readme",
+    "comparisons",
+    "figure_section",
+    "rate_verdict",
+    "readme_text",
+    "setting_comparisons",
+    "time_verdict",
+    "tpose_comparisons",
+    "write_results_readme",
+]
+
+NO_EVALUATIONS = "No evaluations (summary.csv) found."
+MEDIA_STEMS = ("scene",)  # PNGs written by `make reproduce` (dgrasp render), not by `dgrasp plot`
+NOT_LINKED = (
+    "PNGs only: `dgrasp plot` writes a PDF beside each PNG, and `make reproduce` also writes an animated GIF of one "
+    "trial per path type (`figures/trial_<path>.gif`) there; PDFs and GIFs are not committed, so they are not "
+    "linked here."
 )
 FIGURE_CAPTIONS = {  # file-name prefix -> caption, in the order the figures appear
     "scene": "The setup — robot, carrier, cube and the perception (side) camera, and what that camera sees",
@@ -32,222 +77,256 @@ FIGURE_CAPTIONS = {  # file-name prefix -> caption, in the order the figures app
     "success_vs_speed": "Success rate against speed, with Wilson 95 % intervals",
     "pred_error_vs_horizon": "Prediction error against horizon",
     "failure_reasons": "Failure reasons per setting",
+    "compute_cost": "Compute cost — success rate and grasp time against the sim time charged per IK solve",
     "trial_topdown": "Top-down view of one trial",
 }
-ANIMATION_CAPTION = "One trial, animated"  # trial_<path>.gif from `dgrasp render` (make reproduce writes them)
-ANIMATION_ORDER = ("linear", "circular", "sinusoidal")
-ANIMATION_LEGEND = (
-    "Cyan: the true path; yellow, dashed: the path predicted at the decision; magenta: the chosen intercept."
-)
 
 
-@dataclass(frozen=True)
-class Comparison:
-    """One row of the paper table: the quantity, the paper's value, dgrasp's, and the verdict (all text)."""
-
-    quantity: str
-    paper: str
-    measured: str
-    verdict: str
+# -- runs -----------------------------------------------------------------------------------------------------
 
 
-# -- verdicts -------------------------------------------------------------------------------------------------
+def run_geometry(source: Source) -> str:
+    """'the paper's', "dgrasp's own" or "the paper's in some settings" (a sweep: the paper's sweep or not)."""
+    if source.summary is None:
+        return "the paper's sweep" if sweep_geometry(source)[0] == GEOMETRY_PAPER else "dgrasp's own sweep"
+    kinds = set(labelled(source, "summary")["geometry"])
+    if kinds == {GEOMETRY_PAPER}:
+        return "the paper's"
+    return "dgrasp's own" if GEOMETRY_PAPER not in kinds else "the paper's in some settings"
 
 
-def time_verdict(measured: float, paper: float, tolerance: float = TOLERANCE) -> str:
-    """'comparable' within ±tolerance (relative) of `paper`, else 'ahead' (shorter) or 'behind' (longer)."""
-    if not math.isfinite(measured):
-        return "no data"
-    if abs(measured - paper) <= tolerance * abs(paper):
-        return "comparable"
-    return "ahead" if measured < paper else "behind"
-
-
-def rate_verdict(successes: int, trials: int, paper: float) -> str:
-    """'comparable' when `paper` lies inside the Wilson 95 % interval of successes/trials, else ahead/behind."""
-    if trials == 0:
-        return "no data"
-    low, high = wilson_interval(successes, trials)
-    if low <= paper <= high:
-        return "comparable"
-    return "ahead" if low > paper else "behind"
-
-
-# -- the comparison with the paper ----------------------------------------------------------------------------
-
-
-def tpose_comparisons(tpose: pd.DataFrame, label: str = "") -> list[Comparison]:
-    """t_pose mean, offset mean/max and IK time of one sweep against the paper's."""
-    where = f" — {label}" if label else ""
-    actual = tpose["t_pose_actual"].dropna()
-    offset = tpose["offset"].dropna()
-    wall, sim = tpose["ik_time_wall"].dropna(), tpose["ik_time_sim"].dropna()
-    t_pose, off, ik = PAPER["t_pose_mean"], PAPER["offset_mean"], PAPER["ik_time"]
-    offset_max = offset.abs().max() if len(offset) else math.nan
-    return [
-        Comparison(
-            f"t_pose mean (s){where}",
-            f"{t_pose.value:.2f}",
-            f"{_num(actual.mean(), 2)} ({len(actual)} of {len(tpose)} points reachable)",
-            time_verdict(_mean(actual), t_pose.value),
-        ),
-        Comparison(
-            f"t_pose offset, actual − estimate: mean / max (s){where}",
-            f"{off.value:.3f} / {NO_DATA}",
-            f"{_num(offset.mean(), 3)} / {_num(offset_max, 3)}",
-            time_verdict(abs(_mean(offset)), off.value),
-        ),
-        Comparison(
-            f"IK time per point (s){where}",
-            f"{ik.value:.3f}",
-            f"{_num(wall.mean(), 3)} measured (wall); {_num(sim.mean(), 3)} charged (sim)",
-            time_verdict(_mean(wall), ik.value),
-        ),
-    ]
-
-
-def setting_comparisons(summary: pd.DataFrame) -> list[Comparison]:
-    """Success rate and grasp time of every setting at the paper's (linear, 0.1 m/s) against the paper's, one
-    pair of rows per setting (settings are not pooled: they may differ in robot or geometry)."""
-    rows = paper_setting(summary)
-    success, grasp = PAPER["success"], PAPER["grasp_time"]
-    setting = f"{PAPER_PATH}, {PAPER_SPEED:g} m/s"
-    if rows.empty:
-        return [
-            Comparison(f"success at {setting}", f"24/25 = {success.value:.2f}", f"no run at {setting}", "no data"),
-            Comparison(f"grasp time at {setting} (s)", f"{grasp.value:.1f}", f"no run at {setting}", "no data"),
-        ]
-    out = []
-    for _, row in rows.iterrows():
-        where = row["setting"] if "setting" in row else setting
-        source = f"{row['source']}: " if "source" in row and str(row["source"]) not in str(where) else ""
-        n, k = int(row["trials"]), int(row["successes"])
-        mean, std = float(row["grasp_time_mean"]), float(row["grasp_time_std"])
-        out += [
-            Comparison(
-                f"success — {source}{where}",
-                f"24/25 = {success.value:.2f}",
-                _rate_text(k, n),
-                rate_verdict(k, n, success.value),
-            ),
-            Comparison(
-                f"grasp time (s) — {source}{where}",
-                f"{grasp.value:.1f}",
-                _mean_std(mean, std),
-                time_verdict(mean, grasp.value),
-            ),
-        ]
-    return out
-
-
-def comparisons(sources: Sequence[Source]) -> list[Comparison]:
-    """The paper table's rows: per t_pose sweep (labelled when there are several), then the paper's setting."""
-    tposes = [s for s in sources if s.tpose is not None]
+def runs_table(sources: Sequence[Source]) -> str:
+    """One row per run: the command, base spec, robot and options run.json records, and the geometry."""
     rows = []
-    for s in tposes:
-        rows += tpose_comparisons(s.tpose, s.display if len(tposes) > 1 else "")
-    summary = combine(sources, "summary")
-    if summary is not None:
-        rows += setting_comparisons(summary)
-    return rows
-
-
-# -- markdown -------------------------------------------------------------------------------------------------
-
-
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A GitHub markdown table; '|' inside cells is escaped."""
-
-    def line(cells: Sequence[str]) -> str:
-        return "| " + " | ".join(str(c).replace("|", r"\|") for c in cells) + " |"
-
-    return "\n".join([line(header), line(["---"] * len(header)), *(line(r) for r in rows)])
-
-
-def paper_table(sources: Sequence[Source]) -> str:
-    rows = [(c.quantity, c.paper, c.measured, c.verdict) for c in comparisons(sources)]
-    return markdown_table(("quantity", "paper", "dgrasp (measured)", "verdict"), rows)
-
-
-def settings_table(summary: pd.DataFrame) -> str:
-    """One row per summary row: run, setting, trials, success (95 % CI), grasp time, prediction error, failures."""
-    rows = []
-    for _, r in summary.iterrows():
+    for s in sources:
+        recorded = s.run.recorded
+        sets = ", ".join(f"{k}={v}" for k, v in s.run.sets) or NO_DATA
+        grids = "; ".join(s.run.grids) or NO_DATA
+        robot = (s.spec or {}).get("robot", NO_DATA)
         rows.append(
             (
-                r["source"],
-                r["setting"],
-                str(int(r["trials"])),
-                _rate_text(int(r["successes"]), int(r["trials"])),
-                _mean_std(r.get("grasp_time_mean", math.nan), r.get("grasp_time_std", math.nan)),
-                _num(r.get("pred_error_mean", math.nan) * 1000, 1),
-                _text(r.get("failures"), "none"),
+                s.label,
+                s.run.command or NO_DATA,
+                f"`{s.run.base_spec}`" if recorded else "not recorded",
+                str(robot),
+                sets if recorded else "not recorded",
+                grids if recorded else "not recorded",
+                run_geometry(s),
             )
         )
-    header = ("run", "setting", "trials", "success [95 % CI]", "grasp time (s)", "pred. error (mm)", "failures")
-    return markdown_table(header, rows)
+    return markdown_table(("run", "command", "base spec", "robot", "--set", "--grid", "geometry"), rows)
 
 
-def figure_section(figures_dir: Path, readme_dir: Path) -> str:
-    """Each PNG in `figures_dir`, in FIGURE_CAPTIONS order, embedded with a path relative to the README (and
-    a link to its PDF when there is one), then each animated GIF (trial_<path>.gif) by name."""
-    pngs = sorted(Path(figures_dir).glob("*.png"), key=_figure_order) if Path(figures_dir).is_dir() else []
-    gifs = sorted(Path(figures_dir).glob("*.gif"), key=_animation_order) if Path(figures_dir).is_dir() else []
-    if not pngs and not gifs:
-        return "No figures yet."
-    parts = []
-    for png in pngs:
-        caption = _caption(png.stem)
-        link = _relative(png, readme_dir)
-        pdf = png.with_suffix(".pdf")
-        pdf_link = f" ([PDF]({_relative(pdf, readme_dir)}))" if pdf.is_file() else ""
-        parts.append(f"### {caption}\n\n![{caption}]({link}){pdf_link}")
-    for gif in gifs:
-        rest = gif.stem.removeprefix("trial_").replace("_", " ")
-        caption = f"{ANIMATION_CAPTION} ({rest})"
-        parts.append(f"### {caption}\n\n![{caption}]({_relative(gif, readme_dir)})\n\n{ANIMATION_LEGEND}")
-    if gifs or any(png.with_suffix(".pdf").is_file() for png in pngs):
-        parts.insert(0, NOT_COMMITTED)
+def runs_section(sources: Sequence[Source]) -> str:
+    return "\n\n".join(
+        [
+            "## Runs",
+            "Each run folder, the command that made it (run.json) and its geometry (spec.yaml). A setting's label "
+            "names its run and every spec key that differs from the run's base spec: its grid keys, then its --set "
+            "options (path type and speed are named in words). `not recorded`: run.json names no spec file, so "
+            "only the grid keys are known.",
+            runs_table(sources),
+        ]
+    )
+
+
+# -- dgrasp beside the paper ----------------------------------------------------------------------------------
+
+
+def paper_table(rows: Sequence[Comparison]) -> str:
+    cells = [(c.quantity, c.setting or NO_DATA, c.paper, c.measured, c.verdict) for c in rows]
+    return markdown_table(("quantity", "setting", "paper", "dgrasp (measured)", "verdict"), cells)
+
+
+def paper_section(sources: Sequence[Source], summary: pd.DataFrame | None) -> str:
+    """The like-for-like comparison: verdicts, what the trial counts can tell, references, the settings."""
+    references = "\n".join(f"- {ref.citation}: {reference_text(ref)}" for ref in PAPER.values())
+    on_paper = paper_rows(summary) if summary is not None else None
+    parts = [
+        "## dgrasp beside the paper",
+        "Like for like only. A setting is compared when its resolved spec (spec.yaml, with its grid values) has "
+        f"the paper's geometry — {GEOMETRY_TEXT} — with either robot; a t_pose sweep when it has the paper's "
+        f"sweep geometry ({SWEEP_TEXT}). Every other setting is dgrasp's own and is reported below without a "
+        "verdict.",
+        paper_table(comparisons(sources)),
+        f"Verdicts: a time is *comparable* within ±{TOLERANCE * 100:g} % of the paper's, else *ahead* (shorter) or "
+        "*behind* (longer); the offset compares |mean|. A success rate is *comparable* when the paper's rate lies "
+        "inside dgrasp's Wilson 95 % interval, *ahead* or *behind* when the whole interval is above or below it. "
+        "The paper states no maximum offset.",
+        f"**What the trial counts can tell.** {power_note(summary)}",
+        f"References:\n\n{references}",
+    ]
+    if on_paper is not None and not on_paper.empty:
+        parts += ["### Settings on the paper's geometry", settings_table(on_paper)]
     return "\n\n".join(parts)
 
 
-def shortfalls(summary: pd.DataFrame) -> str:
-    """The settings whose success rate is below the paper's 24/25 beyond doubt (the Wilson interval's top is lower),
-    with their failure reasons; computed, so the README says where dgrasp is behind as plainly as where it is ahead."""
-    paper = PAPER["success"].value
-    behind = summary[summary["success_high95"].astype(float) < paper]
-    if behind.empty:
-        return f"No setting's success rate is below the paper's {paper:g} beyond its 95 % interval."
+def behind_section(rows: Sequence[Comparison]) -> str:
+    """Every comparison whose verdict is 'behind', so the README says where dgrasp is behind as plainly."""
+    behind = [c for c in rows if c.verdict == BEHIND]
+    if not behind:
+        body = "On the paper's geometry, no quantity is behind the paper's."
+    else:
+        lines = [f"- {c.quantity}, {c.setting or 'no setting'}: {c.measured} (paper: {c.paper})" for c in behind]
+        body = "On the paper's geometry:\n\n" + "\n".join(lines)
+    return f"## Where dgrasp is behind the paper\n\n{body}"
+
+
+# -- dgrasp's own ---------------------------------------------------------------------------------------------
+
+
+def differences_table(own: pd.DataFrame) -> str:
+    """Per run, every way its settings differ from the paper's layout (the speed is in each label)."""
+    rows = []
+    for source, frame in own.groupby("source", sort=False):
+        items = [i for text_ in frame["differences"] for i in text_.split("; ") if not i.startswith("path.speed=")]
+        rows.append((source, "; ".join(dict.fromkeys(items)) or "only the speed"))
+    return markdown_table(("run", "differs from the paper's geometry in"), rows)
+
+
+def own_sweeps_table(sources: Sequence[Source]) -> str | None:
+    """The t_pose sweeps not on the paper's sweep geometry, with their numbers and no verdict."""
+    rows = []
+    for s in sources:
+        kind, diff = sweep_geometry(s)
+        if s.tpose is None or kind == GEOMETRY_PAPER:
+            continue
+        rows += [(c.quantity, s.display, c.measured, diff) for c in tpose_comparisons(s.tpose, s.display)]
+    if not rows:
+        return None
+    return markdown_table(("quantity", "sweep", "dgrasp (measured)", "differs from the paper's sweep in"), rows)
+
+
+def failure_list(summary: pd.DataFrame) -> str:
+    """'- setting: k/n = r [low, high]; reasons' for every setting with a failed trial."""
+    failed = summary[summary["successes"].astype(int) < summary["trials"].astype(int)]
+    if failed.empty:
+        return "No setting of dgrasp's own had a failed trial."
     lines = [
-        f"- {row['setting']}: {_rate_text(int(row['successes']), int(row['trials']))}; "
-        f"{_text(row.get('failures'), 'no failures recorded')}"
-        for _, row in behind.iterrows()
+        f"- {r['setting']}: {row_rate(r)}; {text(r.get('failures'), 'no reason recorded')}"
+        for _, r in failed.iterrows()
     ]
-    return f"Success below the paper's {paper:g} beyond the 95 % interval:\n\n" + "\n".join(lines)
+    return "Settings of dgrasp's own with failed trials:\n\n" + "\n".join(lines)
+
+
+def own_section(sources: Sequence[Source], summary: pd.DataFrame | None) -> str:
+    """dgrasp's own settings (every setting not on the paper's geometry, compute-cost studies aside)."""
+    parts = ["## dgrasp's own settings"]
+    sweeps = own_sweeps_table(sources)
+    own = None
+    if summary is not None:
+        studies = {s.display for s in sources if is_compute_cost(s)}
+        own = summary[(summary["geometry"] == GEOMETRY_OWN) & ~summary["source"].isin(studies)]
+    if (own is None or own.empty) and sweeps is None:
+        return "\n\n".join([*parts, "Every run is on the paper's geometry."])
+    parts.append(
+        "These differ from the paper's geometry, so they are dgrasp's own: reported with their trial counts and "
+        "Wilson 95 % intervals, never with a verdict against the paper. Compute-cost studies have their own section."
+    )
+    if own is not None and not own.empty:
+        parts += [differences_table(own), settings_table(own), failure_list(own)]
+    if sweeps is not None:
+        parts += ["t_pose sweeps not on the paper's sweep geometry:", sweeps]
+    return "\n\n".join(parts)
+
+
+def compute_cost_section(sources: Sequence[Source]) -> str | None:
+    """The compute-cost table (runs whose grid varies planner.ik_call_s), or None when there is none."""
+    table = compute_cost_table(sources)
+    if table is None:
+        return None
+    rows = [
+        (
+            r["series"],
+            f"{r['ik_call_s']:g}",
+            str(int(r["trials"])),
+            row_rate(r),
+            mean_std(r.get("grasp_time_mean"), r.get("grasp_time_std")),
+            text(r.get("failures"), "none"),
+        )
+        for _, r in table.iterrows()
+    ]
+    header = ("series", "IK cost per solve (s)", "trials", "success [95 % CI]", "grasp time (s)", "failures")
+    ik = PAPER["ik_time"]
+    intro = (
+        f"Runs whose grid varies `{COMPUTE_KEY}`, the sim time charged per IK solve (planner.compute_time: model); "
+        f"the paper's IK solves took {ik.value:g} s on average ({ik.citation}). One series per run, speed and "
+        "other grid keys; settings on the paper's geometry are also in the paper table above."
+    )
+    return "\n\n".join(["## Compute cost", intro, markdown_table(header, rows)])
+
+
+def failure_section() -> str:
+    return (
+        "## Failure reasons\n\n"
+        "`failure_reason` in trials.csv (empty on success) is one of these values (`dgrasp/failures.py`); the "
+        "*failures* columns above count trials per reason, and a reason not listed here is shown as recorded.\n\n"
+        + markdown_list().rstrip("\n")
+    )
+
+
+# -- figures --------------------------------------------------------------------------------------------------
+
+
+def figure_section(figures_dir: Path, readme_dir: Path, stems: Sequence[str] | None = None) -> str:
+    """Each PNG of `stems` (plus the media PNGs) that exists in `figures_dir`, in FIGURE_CAPTIONS order, linked
+    relative to the README; `stems` None: every PNG there. PDFs and GIFs are never linked (not committed)."""
+    figures_dir = Path(figures_dir)
+    if stems is None:
+        wanted = sorted(p.stem for p in figures_dir.glob("*.png")) if figures_dir.is_dir() else []
+    else:
+        wanted = [*MEDIA_STEMS, *stems]
+    pngs = sorted((figures_dir / f"{s}.png" for s in dict.fromkeys(wanted)), key=_figure_order)
+    parts = [NOT_LINKED]
+    for png in (p for p in pngs if p.is_file()):
+        caption = _caption(png.stem)
+        parts.append(f"### {caption}\n\n![{caption}]({_relative(png, readme_dir)})")
+    return "\n\n".join(parts) if len(parts) > 1 else "No figures yet: run `dgrasp plot`."
+
+
+def _prefix(stem: str) -> str:
+    return next((p for p in FIGURE_CAPTIONS if stem == p or stem.startswith(p + "_")), "")
+
+
+def _figure_order(path: Path) -> tuple[int, str]:
+    prefix = _prefix(path.stem)
+    return (list(FIGURE_CAPTIONS).index(prefix) if prefix else len(FIGURE_CAPTIONS), path.stem)
+
+
+def _caption(stem: str) -> str:
+    prefix = _prefix(stem)
+    if not prefix:
+        return stem
+    rest = stem[len(prefix) :].lstrip("_")
+    return f"{FIGURE_CAPTIONS[prefix]} ({rest})" if rest else FIGURE_CAPTIONS[prefix]
+
+
+def _relative(path: Path, start: Path) -> str:
+    return Path(os.path.relpath(path, start)).as_posix()
+
+
+# -- the whole README -----------------------------------------------------------------------------------------
 
 
 def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, extra: str | None = None) -> str:
     """The whole results README as markdown."""
     runs = ", ".join(f"`{s.label}`" for s in sources) or "none"
     summary = combine(sources, "summary")
-    references = "\n".join(f"- {ref.citation}: {_ref_text(ref)}" for ref in PAPER.values())
+    compared = comparisons(sources)
     parts = [
         "# dgrasp results",
-        "Generated by `dgrasp/report.py` from the run folders' CSVs; regenerate it rather than edit it.\n"
+        "Generated by `dgrasp report` (`dgrasp/report.py`) from the run folders' CSVs, spec.yaml and run.json "
+        "alone; regenerate it rather than edit it.\n"
         f"Run folders: {runs}.",
         *([extra.strip()] if extra and extra.strip() else []),
-        "## dgrasp beside the paper",
-        paper_table(sources),
-        f"Verdicts: a time is *comparable* within ±{TOLERANCE * 100:g} % of the paper's, else *ahead* (shorter) or "
-        "*behind* (longer); the offset compares |mean|. A success rate is *comparable* when the paper's rate lies "
-        "inside dgrasp's Wilson 95 % interval. The paper states no maximum offset.",
-        f"References:\n\n{references}",
-        "## Where dgrasp is behind the paper",
-        shortfalls(summary) if summary is not None else "No evaluations (summary.csv) found.",
-        "## Every setting",
-        settings_table(summary) if summary is not None else "No evaluations (summary.csv) found.",
+        runs_section(sources),
+        paper_section(sources, summary),
+        behind_section(compared),
+        own_section(sources, summary) if summary is not None or sources else NO_EVALUATIONS,
+        *filter(None, [compute_cost_section(sources)]),
+        failure_section(),
         "## Figures",
-        figure_section(figures_dir, readme_dir),
+        figure_section(figures_dir, readme_dir, plots.figure_stems(sources)),
     ]
     return "\n\n".join(parts) + "\n"
 
@@ -264,64 +343,9 @@ def write_results_readme(
     return out_path
 
 
-# -- formatting -----------------------------------------------------------------------------------------------
-
-
-def _mean(values: pd.Series) -> float:
-    return float(values.mean()) if len(values) else math.nan
-
-
-def _num(value: float, digits: int) -> str:
-    return f"{value:.{digits}f}" if value is not None and math.isfinite(value) else NO_DATA
-
-
-def _text(value, empty: str) -> str:
-    """`value` as text, or `empty` for NaN, None and ''."""
-    return value if isinstance(value, str) and value.strip() else empty
-
-
-def _rate_text(successes: int, trials: int) -> str:
-    """'24/25 = 0.96 [0.80, 0.99]'."""
-    if trials == 0:
-        return NO_DATA
-    low, high = wilson_interval(successes, trials)
-    return f"{successes}/{trials} = {successes / trials:.2f} [{low:.2f}, {high:.2f}]"
-
-
-def _mean_std(mean: float, std: float) -> str:
-    if not math.isfinite(mean):
-        return NO_DATA
-    return f"{mean:.2f} ± {std:.2f}" if math.isfinite(std) else f"{mean:.2f}"
-
-
-def _ref_text(ref) -> str:
-    span = f"{ref.low:g}–{ref.high:g}" if ref.low is not None else f"{ref.value:g}"
-    unit = f" {ref.unit}" if ref.unit else ""
-    at = f" at {ref.speed:g} m/s" if ref.speed is not None else ""
-    return f"{span}{unit}{at}"
-
-
-def _prefix(stem: str) -> str:
-    return next((p for p in FIGURE_CAPTIONS if stem == p or stem.startswith(p + "_")), "")
-
-
-def _figure_order(path: Path) -> tuple[int, str]:
-    prefix = _prefix(path.stem)
-    return (list(FIGURE_CAPTIONS).index(prefix) if prefix else len(FIGURE_CAPTIONS), path.stem)
-
-
-def _animation_order(path: Path) -> tuple[int, str]:
-    rest = path.stem.removeprefix("trial_")
-    return (ANIMATION_ORDER.index(rest) if rest in ANIMATION_ORDER else len(ANIMATION_ORDER), path.stem)
-
-
-def _caption(stem: str) -> str:
-    prefix = _prefix(stem)
-    if not prefix:
-        return stem
-    rest = stem[len(prefix) :].lstrip("_")
-    return f"{FIGURE_CAPTIONS[prefix]} ({rest})" if rest else FIGURE_CAPTIONS[prefix]
-
-
-def _relative(path: Path, start: Path) -> str:
-    return Path(os.path.relpath(path, start)).as_posix()
+def build_readme(run_dirs: Sequence[str | Path], out_path: str | Path, figures_dir: str | Path | None = None) -> Path:
+    """`dgrasp report`: find the run folders under `run_dirs` and write the README to `out_path`; figures are
+    linked from `figures_dir` (default: figures/ beside the README). Raises NoResultsError for an empty folder."""
+    out_path = Path(out_path)
+    sources = find_sources(run_dirs)
+    return write_results_readme(sources, figures_dir or out_path.parent / "figures", out_path)

@@ -1,5 +1,7 @@
 import ast
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -7,9 +9,13 @@ from matplotlib.collections import PolyCollection
 from matplotlib.container import BarContainer, ErrorbarContainer
 from matplotlib.figure import Figure
 
-from dgrasp import plots
+from dgrasp import catalog, plots
+from dgrasp.failures import REASONS
+from dgrasp.figures.draw import reason_colour, reason_order
 
 FIXTURES = Path(__file__).parent / "fixtures" / "plots"
+COMPUTE_COST = Path(__file__).parent / "fixtures" / "compute-cost"
+PACKAGE = Path(plots.__file__).parent
 EXPECTED_STEMS = [
     "fig4_tpose",
     "fig5_offset",
@@ -20,6 +26,8 @@ EXPECTED_STEMS = [
     "failure_reasons",
     "trial_topdown_linear",
 ]
+SIMULATOR = ("pybullet", "dgrasp.sim", "dgrasp.trial")
+MAX_LINES = 400
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +38,11 @@ def sources():
 @pytest.fixture(scope="module")
 def tpose():
     return plots.read_table(FIXTURES / "sweep" / "tpose.csv", "tpose")
+
+
+@pytest.fixture(scope="module")
+def cost_sources():
+    return catalog.find_sources([COMPUTE_COST])
 
 
 def data_lines(ax):
@@ -52,10 +65,11 @@ def test_find_sources_labels_each_results_folder(sources):
     by_label = {s.label: s for s in sources}
     assert list(by_label) == ["circular", "linear", "sweep"]
     assert by_label["sweep"].tpose is not None and by_label["sweep"].trials is None
-    assert by_label["sweep"].name == "tpose" and by_label["sweep"].display == "tpose (sweep)"
+    assert by_label["sweep"].name == "tpose" and by_label["sweep"].display == "sweep"
     assert by_label["linear"].display == "linear"
     assert by_label["linear"].examples["feasible"].dtype == bool
     assert by_label["linear"].trials["success"].tolist() == [True, True, True, True, False, True]
+    assert by_label["linear"].run.base_spec == "paper.yaml" and by_label["linear"].spec["arm"]["hover"] == 0.5
 
 
 def test_find_sources_searches_subfolders(tmp_path):
@@ -83,12 +97,35 @@ def test_find_sources_rejects_a_csv_without_its_columns(tmp_path):
         plots.find_sources([tmp_path])
 
 
-def test_plots_and_report_import_no_simulator():
-    for name in ("plots.py", "report.py"):
-        tree = ast.parse((Path(plots.__file__).parent / name).read_text())
+def test_extra_columns_are_kept_and_ignored(cost_sources):
+    trials = catalog.combine(cost_sources, "trials")
+    assert {"ik_solves", "compute_wall_s"} <= set(trials.columns)
+    assert catalog.grid_keys(cost_sources[0].trials) == ["planner.ik_call_s", "path.speed"]
+
+
+def test_reporting_modules_import_no_simulator():
+    names = ["plots.py", "report.py", "compare.py", "markdown.py", "failures.py"]
+    names += [f"{d}/{p.name}" for d in ("catalog", "figures") for p in sorted((PACKAGE / d).glob("*.py"))]
+    for name in names:
+        tree = ast.parse((PACKAGE / name).read_text())
         imported = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
         imported += [n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
-        assert not [m for m in imported if m.startswith(("pybullet", "dgrasp.sim"))], name
+        assert not [m for m in imported if m.startswith(SIMULATOR)], name
+        assert len((PACKAGE / name).read_text().splitlines()) <= MAX_LINES, name
+    code = "import sys, dgrasp.catalog, dgrasp.plots, dgrasp.report; print(sorted(sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
+    assert not [m for m in ast.literal_eval(loaded) if m.startswith(SIMULATOR)]  # not even indirectly
+
+
+def test_no_reporting_function_is_over_60_lines():
+    for path in [PACKAGE / "plots.py", PACKAGE / "report.py", PACKAGE / "compare.py", PACKAGE / "markdown.py"]:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                assert node.end_lineno - node.lineno < 60, f"{path.name}:{node.name}"
+    for path in [*(PACKAGE / "catalog").glob("*.py"), *(PACKAGE / "figures").glob("*.py")]:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                assert node.end_lineno - node.lineno < 60, f"{path.name}:{node.name}"
 
 
 # -- the paper's figures --------------------------------------------------------------------------------------
@@ -133,9 +170,17 @@ def test_fig7_grasp_time_one_series_per_setting(sources):
     assert len(ax.collections) == 1  # the one failed trial, marked at 0 s
 
 
-def test_fig7_uses_the_paper_setting_when_present(sources):
+def test_fig7_uses_the_paper_geometry_when_present(sources):
     chosen, note = plots._fig7_trials(plots.combine(sources, "trials"))
-    assert set(chosen["setting"]) == {"linear 0.1 m/s"} and note == "linear 0.1 m/s"
+    assert set(chosen["setting"]) == {"linear 0.1 m/s"} and note.startswith("the paper's geometry")
+
+
+def test_fig7_leaves_out_linear_runs_on_dgrasps_own_geometry(tmp_path):
+    shutil.copytree(FIXTURES / "linear", tmp_path / "own")
+    spec = tmp_path / "own" / "spec.yaml"
+    spec.write_text(spec.read_text().replace("hover: 0.5", "hover: 0.25"))
+    chosen, note = plots._fig7_trials(plots.combine(plots.find_sources([tmp_path / "own"]), "trials"))
+    assert note == "all settings" and set(chosen["setting"]) == {"own (linear) 0.1 m/s", "own (linear) 0.2 m/s"}
 
 
 # -- ours -----------------------------------------------------------------------------------------------------
@@ -148,7 +193,7 @@ def test_success_vs_speed_per_path_with_intervals_and_references(sources):
     assert "Wilson" in ax.get_title()
     bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
     # only speed sweeps are drawn: the circular fixture has a single speed (it stays in the README table)
-    assert [c.get_label() for c in bars] == ["linear", "Akinola et al.: 0.87–0.93 at 0.05 m/s"]
+    assert [c.get_label() for c in bars] == ["linear (n=3)", "Akinola et al.: 0.87–0.93 at 0.05 m/s"]
     star = paper_line(ax, "success")
     assert (star.get_xdata()[0], star.get_ydata()[0]) == (pytest.approx(0.1), pytest.approx(0.96))
 
@@ -172,10 +217,18 @@ def test_failure_reasons_stacked_counts(sources):
     assert list(counts.columns) == ["no_feasible_intercept", "missed"]
     assert counts.to_dict("list") == {"no_feasible_intercept": [1, 0, 0], "missed": [1, 0, 1]}
     (ax,) = plots.plot_failure_reasons(summary).axes
-    assert ax.get_ylabel() == "failed trials (count)" and ax.get_title() == "Failure reasons per setting"
+    assert ax.get_xlabel() == "failed trials (count)" and ax.get_title() == "Failure reasons per setting"
     assert len([c for c in ax.containers if isinstance(c, BarContainer)]) == 2
-    assert [t.get_text() for t in ax.get_xticklabels()] == ["circular 0.1 m/s", "linear 0.1 m/s", "linear 0.2 m/s"]
-    assert [t.get_text() for t in ax.texts] == ["2/3", "0/3", "1/3"]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["circular 0.1 m/s", "linear 0.1 m/s", "linear 0.2 m/s"]
+    assert [t.get_text().strip() for t in ax.texts] == ["2/3", "0/3", "1/3"]
+    assert ax.yaxis_inverted()  # the first setting on top
+
+
+def test_failure_reasons_follow_the_enum_and_keep_unknown_ones(cost_sources):
+    counts = plots.failure_counts(catalog.combine(cost_sources, "summary"))
+    assert list(counts.columns) == ["not_converged", "ik_timeout", "missed", "brand_new_reason"]
+    assert reason_order(["zz", "out_of_workspace", "not_converged"]) == ["not_converged", "out_of_workspace", "zz"]
+    assert len({reason_colour(r) for r in REASONS}) == len(REASONS)  # one colour per known reason
 
 
 def test_trial_topdown_marks_every_kind(sources):
@@ -196,17 +249,55 @@ def test_trial_topdown_marks_every_kind(sources):
     assert [t.get_text() for t in ax.texts] == ["robot"]
 
 
+def test_compute_cost_figure_one_line_per_speed_and_geometry(cost_sources):
+    table = catalog.compute_cost_table(cost_sources)
+    rate_ax, time_ax = plots.plot_compute_cost(table).axes
+    assert rate_ax.get_xscale() == "log" and time_ax.get_xscale() == "log"
+    assert rate_ax.get_ylabel() == "success rate" and time_ax.get_ylabel().startswith("grasp time (s)")
+    bars = [c for c in rate_ax.containers if isinstance(c, ErrorbarContainer)]
+    assert [c.get_label() for c in bars] == [
+        "dgrasp (linear) 0.1 m/s — dgrasp's geometry (n=4)",
+        "dgrasp (linear) 0.3 m/s — dgrasp's geometry (n=4)",
+        "paper (linear) 0.1 m/s — the paper's geometry (n=4)",
+        "paper (linear) 0.3 m/s — the paper's geometry (n=4)",
+    ]
+    line = bars[2].lines[0]
+    assert list(line.get_xdata()) == [0.0005, 0.002, 0.01, 0.094]
+    assert list(line.get_ydata()) == [1.0, 1.0, 0.75, 0.5]  # paper geometry, 0.1 m/s: 4, 4, 3, 2 of 4
+    low, _ = catalog.wilson_interval(3, 4)
+    segments = bars[2].lines[2][0].get_segments()
+    assert segments[2][0][1] == pytest.approx(low)  # the Wilson interval of 3/4 at 0.01 s
+    assert [ln.get_xdata()[0] for ln in rate_ax.lines if ln.get_gid() == "paper:ik_time"] == [0.094]
+    assert len([c for c in time_ax.containers if isinstance(c, ErrorbarContainer)]) == 4
+
+
+def test_compute_cost_is_found_by_its_grid_not_its_name(tmp_path, cost_sources):
+    shutil.copytree(COMPUTE_COST / "paper", tmp_path / "anything")
+    (found,) = catalog.find_sources([tmp_path / "anything"])
+    assert catalog.is_compute_cost(found)
+    assert not any(catalog.is_compute_cost(s) for s in plots.find_sources([FIXTURES]))
+    assert "compute_cost" in plots.figure_stems([found])
+
+
 # -- plot_all and saving --------------------------------------------------------------------------------------
 
 
 def test_figure_plan_names(sources):
-    assert [stem for stem, _ in plots.figure_plan(sources)] == EXPECTED_STEMS
+    assert plots.figure_stems(sources) == EXPECTED_STEMS
+
+
+def test_figure_plan_keeps_compute_cost_studies_out_of_the_general_figures(sources, cost_sources):
+    stems = plots.figure_stems([*sources, *cost_sources])
+    assert stems == [*EXPECTED_STEMS[:-1], "compute_cost", EXPECTED_STEMS[-1]]
+    success = dict(plots.figure_plan([*sources, *cost_sources]))["success_vs_speed"]
+    summary = success.args[0]
+    assert set(summary["source"]) == {"circular", "linear"}
 
 
 def test_figure_plan_labels_several_sweeps(tmp_path):
     shutil.copytree(FIXTURES / "sweep", tmp_path / "sweep")
     both = plots.find_sources([FIXTURES / "sweep", tmp_path / "sweep"])
-    stems = [stem for stem, _ in plots.figure_plan(both)]
+    stems = plots.figure_stems(both)
     assert stems == [
         f"fig{n}_{k}_{s}" for s in ("sweep", "sweep-2") for n, k in ((4, "tpose"), (5, "offset"), (6, "ik_time"))
     ]

@@ -151,22 +151,3 @@ def test_an_mp4_with_the_video_extra(spec, tmp_path):
     assert len(frames) == info.frames + round(render.HOLD_S * FPS)  # the last frame is held
     assert frames[0].shape == (H, W, 3) and info.unchanged
     assert [p.name for p in tmp_path.iterdir()] == ["trial.mp4"]  # no temporary file left behind
-
-
-def test_the_results_readme_embeds_the_scene_first_and_the_animations(tmp_path):
-    from dgrasp import report
-
-    figures = tmp_path / "results" / "figures"
-    figures.mkdir(parents=True)
-    for name in ("fig4_tpose.png", "scene.png", "trial_sinusoidal.gif", "trial_linear.gif", "trial_circular.gif"):
-        (figures / name).write_bytes(b"")
-    text = report.figure_section(figures, tmp_path / "results")
-    links = [line.split("](")[1].rstrip(")") for line in text.splitlines() if line.startswith("![")]
-    assert links == [
-        "figures/scene.png",
-        "figures/fig4_tpose.png",
-        "figures/trial_linear.gif",
-        "figures/trial_circular.gif",
-        "figures/trial_sinusoidal.gif",
-    ]
-    assert "### One trial, animated (circular)" in text
