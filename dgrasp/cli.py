@@ -226,6 +226,21 @@ def plot_cmd(
         typer.echo(str(path))
 
 
+@app.command("report")
+def report_cmd(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run folders (searched recursively).", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", help="The README to write (markdown).")] = Path("results/README.md"),
+) -> None:
+    """Rebuild the results README from run folders' CSVs, spec.yaml and run.json alone (runs no trial)."""
+    report = _engine("report")
+    if out.is_dir():
+        raise fail(f"--out {out}: is a directory; expected a markdown file")
+    try:
+        typer.echo(str(report.build_readme(run_dirs, out)))
+    except report.NoResultsError as exc:
+        raise fail(str(exc)) from None
+
+
 @app.command("trace")
 def trace_cmd(
     spec: SpecArg,

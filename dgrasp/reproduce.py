@@ -86,10 +86,10 @@ def run_media() -> None:
 
 
 def run_figures() -> None:
-    sources = plots.find_sources([RESULTS])
+    """The figures (`dgrasp plot results`), then results/README.md exactly as `dgrasp report results` writes it."""
     figures = RESULTS / "figures"
-    written = plots.plot_all(sources, figures)
-    report.write_results_readme(sources, figures, RESULTS / "README.md")
+    written = plots.plot_all(plots.find_sources([RESULTS]), figures)
+    report.build_readme([RESULTS], RESULTS / "README.md", figures)
     print(f"\n{len(written)} figure files in {figures}; {RESULTS / 'README.md'} written", flush=True)
 
 

@@ -4,8 +4,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
 
 from dgrasp import catalog, report
+from dgrasp.cli import app
 from dgrasp.compare import power_note, rate_verdict, time_verdict
 from dgrasp.failures import REASONS, markdown_list
 from tests.conftest import ROOT
@@ -241,6 +243,21 @@ def test_the_committed_readme_links_only_committed_pngs():
     assert links and all(link.endswith(".png") and (RESULTS / link).is_file() for link in links)
     ignored = (ROOT / ".gitignore").read_text().splitlines()
     assert "*.pdf" in ignored and "results/figures/*.gif" in ignored  # why PDFs and GIFs are never linked
+
+
+def test_dgrasp_report_writes_the_same_readme(tmp_path, sources):
+    out = tmp_path / "site" / "README.md"
+    result = CliRunner().invoke(app, ["report", str(FIXTURES), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.strip() == str(out)
+    assert out.read_text() == report.readme_text(sources, out.parent / "figures", out.parent)
+
+
+def test_dgrasp_report_on_a_missing_folder_exits_2_with_one_line(tmp_path):
+    out = tmp_path / "README.md"
+    result = CliRunner().invoke(app, ["report", str(tmp_path / "nowhere"), "--out", str(out)])
+    assert result.exit_code == 2 and result.stderr.strip().endswith("nowhere: no such folder")
+    assert len(result.stderr.strip().splitlines()) == 1 and not out.exists()
 
 
 # -- verdicts -------------------------------------------------------------------------------------------------
