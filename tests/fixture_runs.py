@@ -1,0 +1,106 @@
+"""The fixed set of trial runs that guards refactors: record with `python -m tests.fixture_runs --record`.
+
+Each setting's trials.csv rows (10 trials) are stored under tests/fixtures/trials/; test_fixture_runs.py re-runs
+them and requires identical rows apart from the wall-clock columns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from dgrasp.spec import load_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURES = ROOT / "tests" / "fixtures" / "trials"
+TRIALS = 10
+SETTINGS = {
+    "linear-0.1-down": ("linear.yaml", ["path.speed=0.1", "path.direction=-1"]),
+    "linear-0.1-up": ("linear.yaml", ["path.speed=0.1", "path.direction=1"]),
+    "linear-0.5-down": ("linear.yaml", ["path.speed=0.5", "path.direction=-1"]),
+    "linear-0.5-up": ("linear.yaml", ["path.speed=0.5", "path.direction=1"]),
+    "circular-0.2": ("circular.yaml", ["path.speed=0.2"]),
+    "sinusoidal-0.2": ("sinusoidal.yaml", ["path.speed=0.2"]),
+    "camera-linear-0.1": ("linear.yaml", ["path.speed=0.1", "observer.type=camera", "observer.noise_std=0"]),
+    "paper-panda": ("paper.yaml", []),
+    "paper-fetch": ("paper.yaml", ["robot=fetch"]),
+}
+
+
+def spec_of(name: str):
+    file, sets = SETTINGS[name]
+    return load_spec(ROOT / "experiments" / file, sets)
+
+
+def run_setting(name: str, trials: int = TRIALS) -> pd.DataFrame:
+    from dgrasp.trial import run_trial
+
+    spec = spec_of(name)
+    return pd.DataFrame([run_trial(spec, i).row() for i in range(trials)])
+
+
+SWEEP_YS = (0.4, 0.2, 0.0, -0.2, -0.4)
+
+
+def run_sweep_fixture() -> pd.DataFrame:
+    from dgrasp.sweep import run_sweep
+
+    return run_sweep(load_spec(ROOT / "experiments" / "tpose.yaml"), list(SWEEP_YS), workers=1)
+
+
+def wall_clock_columns() -> tuple[str, ...]:
+    from dgrasp.trial import WALL_CLOCK_COLUMNS
+
+    return (*WALL_CLOCK_COLUMNS, "ik_time_wall")
+
+
+def differences(expected: pd.DataFrame, actual: pd.DataFrame) -> list[str]:
+    """Cells that differ, apart from the wall-clock columns (NaN equals NaN)."""
+    out = []
+    skip = set(wall_clock_columns())
+    cols = [c for c in expected.columns if c not in skip]
+    missing = [c for c in cols if c not in actual.columns]
+    if missing:
+        return [f"missing columns {missing}"]
+    for i in range(len(expected)):
+        for c in cols:
+            a, b = expected.at[i, c], actual.at[i, c]
+            same = (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)) or a == b
+            if not same and not (pd.isna(a) and pd.isna(b)):
+                out.append(f"trial {i} {c}: {a!r} -> {b!r}")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--record", action="store_true", help="write the fixtures (else compare)")
+    parser.add_argument("names", nargs="*", default=[*SETTINGS, "tpose"])
+    args = parser.parse_args(argv)
+    bad = 0
+    for name in args.names:
+        frame = run_sweep_fixture() if name == "tpose" else run_setting(name)
+        path = FIXTURES / f"{name}.csv"
+        if args.record:
+            FIXTURES.mkdir(parents=True, exist_ok=True)
+            frame.to_csv(path, index=False, lineterminator="\n")
+            print(f"{name}: {len(frame)} rows recorded")
+        else:
+            diff = differences(
+                pd.read_csv(path, keep_default_na=False, na_values=[""]),
+                pd.read_csv(
+                    __import__("io").StringIO(frame.to_csv(index=False)), keep_default_na=False, na_values=[""]
+                ),
+            )
+            bad += bool(diff)
+            print(f"{name}: {'identical' if not diff else f'{len(diff)} differences'}")
+            for line in diff[:10]:
+                print("   ", line)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+"""Refactors keep results: the first trials of the fixed set (tests/fixture_runs.py) give the rows recorded before
+the code moved, identical but for the wall-clock columns. `python -m tests.fixture_runs` compares all 10 of each."""
+
+import io
+
+import pandas as pd
+import pytest
+
+from tests import fixture_runs
+
+pytestmark = pytest.mark.sim
+FIRST = 2  # trials per setting checked in `make test`
+
+
+def _read(text_or_path) -> pd.DataFrame:
+    return pd.read_csv(text_or_path, keep_default_na=False, na_values=[""])
+
+
+@pytest.mark.parametrize("name", list(fixture_runs.SETTINGS))
+def test_trial_rows_are_unchanged(name):
+    from dgrasp.trial import run_trial
+
+    spec = fixture_runs.spec_of(name)
+    expected = _read(fixture_runs.FIXTURES / f"{name}.csv").head(FIRST)
+    actual = pd.DataFrame([run_trial(spec, i).row() for i in range(FIRST)])
+    actual = _read(io.StringIO(actual.to_csv(index=False)))
+    assert fixture_runs.differences(expected, actual) == []
+
+
+def test_sweep_rows_are_unchanged():
+    expected = _read(fixture_runs.FIXTURES / "tpose.csv")
+    actual = _read(io.StringIO(fixture_runs.run_sweep_fixture().to_csv(index=False)))
+    assert fixture_runs.differences(expected, actual) == []
