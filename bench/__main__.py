@@ -50,7 +50,7 @@ def bench_world() -> list[dict]:
 
 
 def bench_ik() -> list[dict]:
-    from dgrasp.sim.arm import IKSolver
+    from dgrasp.sim.ik import IKSolver
     from dgrasp.sim.robots import PANDA
 
     ik = IKSolver(PANDA)

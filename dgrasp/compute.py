@@ -75,6 +75,13 @@ class ComputeLedger:
         self.charged_s += cost
         return cost
 
+    def charge_think(self, seconds: float) -> float:
+        """Charge compute the controller reports itself (a Think command: a policy's inference, say)."""
+        if not seconds >= 0:
+            raise ValueError(f"Think: seconds must be >= 0, got {seconds!r}")
+        self.charged_s += float(seconds)
+        return float(seconds)
+
     def charge_timeout(self, extra_s: float) -> float:
         """A candidate that ran out of its IK budget is charged up to the budget: the solver ran until then."""
         self.timeouts += 1

@@ -106,30 +106,10 @@ def _trial_job(spec_json: str, trial: int) -> dict:
 
 
 def _failed_row(point: GridPoint, trial: int, reason: str, detail: str) -> dict:
-    from dgrasp.trial import TrialResult
+    from dgrasp.failures import Failure
+    from dgrasp.metrics import failed_result
 
-    nan = float("nan")
-    fields = {name: nan for name in TrialResult.__dataclass_fields__}
-    fields.update(
-        trial=trial,
-        seed=point.spec.seed,
-        path=point.spec.path.type,
-        speed=point.spec.path.speed,
-        success=False,
-        failure_reason=reason,
-        observations=0,
-        frames=0,
-        frames_missed=0,
-        frames_occluded=0,
-        frames_out_of_view=0,
-        frames_missed_watching=0,
-        ik_solves=0,
-        plans=0,
-        ik_candidates=0,
-        ik_feasible=0,
-        detail=detail,
-    )
-    return fields
+    return failed_result(point.spec, trial, Failure(reason), detail).row()
 
 
 # -- the journal (trials.jsonl) -------------------------------------------------------------------------------
@@ -314,7 +294,7 @@ def run_batch(
             reason = (
                 "crash"
                 if result.error.startswith("crash")
-                else ("timeout" if result.error.startswith("timeout") else "error")
+                else ("wall_timeout" if result.error.startswith("timeout") else "error")
             )
             row = _failed_row(point, trial, reason, result.error)
         record = {"config": point.config_hash, "trial": trial, "grid": point.values, "row": row}

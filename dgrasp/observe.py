@@ -9,17 +9,10 @@ an observation becomes available `cost` seconds after its sample.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-
-@dataclass(frozen=True)
-class Observation:
-    t: float
-    x: float
-    y: float
-    ready: float
+from dgrasp.interface import Observation
 
 
 class _Observer:
@@ -50,9 +43,9 @@ class _Observer:
 class GroundTruthObserver(_Observer):
     """The object's true (x, y) from the simulator, plus Gaussian noise of `noise_std` metres per coordinate."""
 
-    def __init__(self, rate_hz: float, noise_std: float, rng: np.random.Generator):
-        super().__init__(rate_hz)
-        self.noise_std, self.rng = noise_std, rng
+    def __init__(self, world, spec, rng: np.random.Generator):
+        super().__init__(spec.observer.rate_hz)
+        self.noise_std, self.rng = spec.observer.noise_std, rng
 
     def observe(self, world) -> Observation | None:
         self.next_t += self.period
@@ -100,8 +93,9 @@ class CameraObserver(_Observer):
         return Observation(world.t, float(x), float(y), world.t + cost)
 
 
+OBSERVERS = {"ground_truth": GroundTruthObserver, "camera": CameraObserver}
+
+
 def make_observer(spec, rng: np.random.Generator, world):
-    """The observer a spec asks for."""
-    if spec.observer.type == "camera":
-        return CameraObserver(world, spec, rng)
-    return GroundTruthObserver(spec.observer.rate_hz, spec.observer.noise_std, rng)
+    """The observer a spec asks for (a new observer type is one class here and one line in OBSERVERS)."""
+    return OBSERVERS[spec.observer.type](world, spec, rng)

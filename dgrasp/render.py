@@ -515,7 +515,7 @@ def render_trial(
         bar_context = rich_progress(f"render {spec.name} trial {trial}", total) if progress else nullcontext()
         with bar_context as bar:
             recorder = FrameRecorder(cam, fps, sink, (t_start, plain.sim_s + PATH_AHEAD_S), title, bar, total)
-            result = run_trial(spec, trial, recorder=recorder)
+            result = run_trial(spec, trial, watch=recorder)
             recorder.finish(result, path)
     except BaseException:
         if isinstance(sink, _Mp4Sink):
@@ -656,7 +656,7 @@ def scene_image(spec: ExperimentSpec, trial: int = 0, width: int = 640, height: 
     perception = FrameCamera(camera_pose("side", width, height))
     plain = run_trial(spec, trial)
     recorder = _SceneRecorder(overview, perception, (_start_time(spec), plain.sim_s + PATH_AHEAD_S))
-    run_trial(spec, trial, recorder=recorder)
+    run_trial(spec, trial, watch=recorder)
     shot = recorder.best()
     panels = []
     for rgb, overlay in zip((shot.overview, shot.perception), shot.overlays, strict=True):

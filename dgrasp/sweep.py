@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from dgrasp.motion import PREGRASP_YAW
 from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_json
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
 from dgrasp.timing import TPoseTable
@@ -72,7 +73,7 @@ def table_key(spec: ExperimentSpec) -> dict:
 
 def sweep_yaw(spec: ExperimentSpec) -> float:
     """Grasp yaw of the sweep (rad): fingers closing across a belt along y."""
-    return -np.pi / 2
+    return PREGRASP_YAW
 
 
 def run_sweep(

@@ -10,8 +10,10 @@ from dgrasp.spec import ExperimentSpec, with_overrides
 
 pytestmark = pytest.mark.sim
 
+from dgrasp.motion import grasp_height  # noqa: E402
 from dgrasp.sim import arm, moves  # noqa: E402
-from dgrasp.sim.arm import IKSolver, load_robot, new_client  # noqa: E402
+from dgrasp.sim.arm import load_robot, new_client  # noqa: E402
+from dgrasp.sim.ik import IKSolver  # noqa: E402
 from dgrasp.sim.robots import FETCH, PANDA, robot_model  # noqa: E402
 from dgrasp.sim.world import World  # noqa: E402
 
@@ -136,7 +138,7 @@ def test_torso_height_takes_effect(fetch, tmp_path, monkeypatch):
 
 def test_fingers_close_across_the_belt(ik, q_pre):
     """With the IK answer for yaw = −π/2, the finger pads face each other along world x: across a belt along y."""
-    r = ik.solve((0.6, 0.1, moves.grasp_height(SPEC)), YAW, q_pre)
+    r = ik.solve((0.6, 0.1, grasp_height(SPEC)), YAW, q_pre)
     assert r.success
     ik.set_arm(r.q)
     links = {ik.client.getJointInfo(ik.body, i)[12].decode(): i for i in range(ik.client.getNumJoints(ik.body))}
@@ -151,7 +153,7 @@ def test_fingers_close_across_the_belt(ik, q_pre):
 def test_ik_reaches_the_belt_across_y(ik, q_pre):
     for y in np.linspace(0.4, -0.4, 9):
         hover = ik.solve((0.6, y, SPEC.arm.hover), YAW, q_pre)
-        low = ik.solve((0.6, y, moves.grasp_height(SPEC)), hover.yaw, hover.q, both_yaws=False)
+        low = ik.solve((0.6, y, grasp_height(SPEC)), hover.yaw, hover.q, both_yaws=False)
         assert hover.success and low.success, (y, hover.position_error, low.position_error)
         assert max(hover.position_error, low.position_error) < 1e-4
 
@@ -163,8 +165,8 @@ def test_static_grasp_with_the_fetch_gripper(ik, q_pre):
             assert world.model.name == "fetch"
             world.carrier.update = lambda t: None  # belt stopped
             world.arm.reset(q_pre)
-            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, moves.grasp_height(SPEC)], [0, 0, 0, 1])
-            moves.run_until(world, world.t + 0.2)
+            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, grasp_height(SPEC)], [0, 0, 0, 1])
+            world.run_until(world.t + 0.2, world.step)
             step = world.step
 
             def watched(n=1, world=world, step=step):
@@ -224,7 +226,7 @@ def test_trac_ik_answers_like_pybullet_ik(model):
     try:
         seed = reference.solve((0.6, 0.0, 0.5), YAW, np.asarray(model.ready)).q
         for y in (0.4, 0.0, -0.4):
-            for z in (0.5, moves.grasp_height(SPEC)):
+            for z in (0.5, grasp_height(SPEC)):
                 r = solver.solve((0.6, y, z), YAW, seed, timeout=0.1)
                 assert r.success and r.position_error < 1e-4 and r.orientation_error < 1e-3, (y, z, r)
                 pos, _ = reference.forward(r.q)  # the answer holds in the other solver's FK

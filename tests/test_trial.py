@@ -65,9 +65,9 @@ def test_circle_and_sinusoid_grasps(kind):
 def test_every_solve_the_ik_layer_makes_is_charged_and_the_model_is_near_the_wall_time(smoke):
     """The ledger charges exactly the solves the IK solver counts (candidates, refinement and lift), and the
     model's charge is within a factor of 5 of the wall time those solves and passes really took here."""
-    from dgrasp.trial import resources
+    from dgrasp.env import setting_resources
 
-    ik = resources(smoke).ik
+    ik = setting_resources(smoke)[0].ik
     before = ik.calls
     result = run_trial(smoke, 0)
     assert result.success, result.detail

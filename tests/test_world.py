@@ -7,8 +7,9 @@ from dgrasp.spec import ExperimentSpec, with_overrides
 
 pytestmark = pytest.mark.sim
 
+from dgrasp.motion import grasp_height  # noqa: E402
 from dgrasp.sim import moves  # noqa: E402
-from dgrasp.sim.arm import IKSolver  # noqa: E402
+from dgrasp.sim.ik import IKSolver  # noqa: E402
 from dgrasp.sim.robots import PANDA  # noqa: E402
 from dgrasp.sim.world import World, WorldError  # noqa: E402
 from dgrasp.trace import trace  # noqa: E402
@@ -113,8 +114,8 @@ def test_static_grasp_across_the_belt(ik):
         with World(spec) as world:
             world.carrier.update = lambda t: None  # belt stopped
             world.arm.reset(q_pre)
-            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, moves.grasp_height(spec)], [0, 0, 0, 1])
-            moves.run_until(world, world.t + 0.2)
+            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, grasp_height(spec)], [0, 0, 0, 1])
+            world.run_until(world.t + 0.2, world.step)
             outcomes.append(moves.grasp_static(world, ik, spec, q_pre, (0.6, y), yaw, hold=1.0))
     assert [o.success for o in outcomes] == [True] * 9, [o.reason for o in outcomes]
     assert max(o.slip for o in outcomes) < 0.001
@@ -128,11 +129,11 @@ def test_a_lifted_object_is_no_longer_carried(ik):
         running = world.carrier.update
         world.carrier.update = lambda t: None
         world.arm.reset(q_pre)
-        world.client.resetBasePositionAndOrientation(world.object, [0.6, 0.1, moves.grasp_height(spec)], [0, 0, 0, 1])
-        moves.run_until(world, world.t + 0.2)
+        world.client.resetBasePositionAndOrientation(world.object, [0.6, 0.1, grasp_height(spec)], [0, 0, 0, 1])
+        world.run_until(world.t + 0.2, world.step)
         assert moves.grasp_static(world, ik, spec, q_pre, (0.6, 0.1), yaw, hold=0.2).success
         world.carrier.update = running  # the belt runs again under the lifted cube
         before = world.object_state().position
-        moves.run_until(world, world.t + 1.0)
+        world.run_until(world.t + 1.0, world.step)
         after = world.object_state().position
     assert np.linalg.norm(after[:2] - before[:2]) < 0.001

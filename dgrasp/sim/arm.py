@@ -1,8 +1,7 @@
-"""The arm: joints by name, verified IK on a kinematic shadow client, streamed trajectories, and the gripper."""
+"""The simulated arm: joints by name, streamed joint trajectories, and the gripper."""
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,7 +9,7 @@ import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
 from dgrasp.sim import console_to_log
-from dgrasp.sim.robots import RobotModel, down_quaternion
+from dgrasp.sim.robots import RobotModel
 from dgrasp.timing import Trapezoid
 
 
@@ -59,145 +58,6 @@ def load_robot(
     for name, value in model.fixed_joints:
         client.resetJointState(body, joints[name].index, value)
     return body, joints, links
-
-
-@dataclass(frozen=True)
-class IKResult:
-    """The answer of one IK solve: `q` the arm joints (rad), `error` the FK position error (m) and orientation
-    error (rad) of that answer, `success` whether both are within tolerance, and the effort spent."""
-
-    q: np.ndarray
-    position_error: float
-    orientation_error: float
-    success: bool
-    iterations: int
-    wall_s: float
-    yaw: float = 0.0
-    timed_out: bool = False
-
-
-class IKSolver:
-    """Inverse kinematics on a kinematic shadow client of its own: the simulated arm is never disturbed.
-
-    PyBullet's calculateInverseKinematics can miss by centimetres in one call; the solver re-calls it from its own
-    answer until forward kinematics confirms the pose within `tol`, and reports a miss as unreachable.
-    """
-
-    def __init__(self, model: RobotModel, tol: float = 1e-4, angle_tol: float = 1e-3):
-        self.model, self.tol, self.angle_tol = model, tol, angle_tol
-        self.client = new_client()
-        self.body, joints, links = load_robot(self.client, model, visual=False, collision=False)
-        self.ee = links[model.ee_link]
-        movable = [j for j in joints.values() if j.kind in (pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC)]
-        self.movable = [j.index for j in movable]
-        self.arm = [joints[n].index for n in model.arm_joints]
-        self.arm_slots = [self.movable.index(i) for i in self.arm]
-        self.lower = np.array([j.lower if j.upper > j.lower else -2 * np.pi for j in movable])
-        self.upper = np.array([j.upper if j.upper > j.lower else 2 * np.pi for j in movable])
-        self.rest = np.array([self.client.getJointState(self.body, i)[0] for i in self.movable])
-        self.arm_lower = self.lower[self.arm_slots]
-        self.arm_upper = self.upper[self.arm_slots]
-        self.calls = 0  # solve() calls made: what the compute ledger must have charged
-
-    def close(self) -> None:
-        if self.client is not None:
-            self.client.disconnect()
-            self.client = None
-
-    def set_arm(self, q: np.ndarray) -> None:
-        for i, v in zip(self.arm, q, strict=True):
-            self.client.resetJointState(self.body, i, float(v))
-
-    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Grasp-frame position (m) and quaternion (x, y, z, w) for arm joints q, in the table frame."""
-        self.set_arm(q)
-        state = self.client.getLinkState(self.body, self.ee, computeForwardKinematics=True)
-        return np.array(state[4]), np.array(state[5])
-
-    def solve(
-        self,
-        position,
-        yaw: float,
-        seed: np.ndarray,
-        max_iterations: int = 20,
-        timeout: float | None = None,
-        both_yaws: bool = True,
-    ) -> IKResult:
-        """Arm joints that put the grasp frame at `position` (m) pointing down with its x axis at `yaw` (rad).
-
-        The gripper is symmetric, so yaw and yaw + π are both tried and the answer nearer `seed` is kept. `seed`
-        (arm joints) is the start and the null-space rest pose. Each try stops after `max_iterations` re-calls,
-        or once `timeout` wall seconds have passed if given.
-        """
-        start = time.perf_counter()
-        self.calls += 1
-        yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
-        tries = [self._solve_one(position, y, seed, max_iterations, start, timeout) for y in yaws]
-        return best_answer(tries, seed, time.perf_counter() - start)
-
-    def _solve_one(self, position, yaw, seed, max_iterations, start, timeout) -> IKResult:
-        target = np.asarray(position, dtype=float).tolist()
-        quat = down_quaternion(yaw)
-        rest = self.rest.copy()
-        rest[self.arm_slots] = seed
-        self.set_arm(seed)
-        # One null-space call keeps the posture near the seed; plain damped least squares then converges fast.
-        sol = self.client.calculateInverseKinematics(
-            self.body,
-            self.ee,
-            target,
-            quat,
-            lowerLimits=self.lower.tolist(),
-            upperLimits=self.upper.tolist(),
-            jointRanges=(self.upper - self.lower).tolist(),
-            restPoses=rest.tolist(),
-            maxNumIterations=20,
-            residualThreshold=1e-6,
-        )
-        q = np.asarray(sol)[self.arm_slots]
-        pos_err = ang_err = np.inf
-        iterations = 1
-        while True:
-            pos, orn = self.forward(q)
-            pos_err = float(np.linalg.norm(pos - target))
-            ang_err = quaternion_angle(orn, quat)
-            converged = pos_err < self.tol and ang_err < self.angle_tol
-            out_of_time = timeout is not None and time.perf_counter() - start > timeout
-            if converged or iterations >= max_iterations or out_of_time:
-                break
-            sol = self.client.calculateInverseKinematics(
-                self.body,
-                self.ee,
-                target,
-                quat,
-                jointDamping=[1e-3] * len(self.movable),
-                maxNumIterations=50,
-                residualThreshold=1e-7,
-            )
-            q = np.asarray(sol)[self.arm_slots]
-            iterations += 1
-        within = bool(np.all(q >= self.arm_lower) and np.all(q <= self.arm_upper))
-        return IKResult(q, pos_err, ang_err, bool(converged and within), iterations, 0.0, yaw)
-
-
-def best_answer(tries: list[IKResult], seed: np.ndarray, wall: float) -> IKResult:
-    """Of the answers for several yaws, the successful one nearest `seed` (else the least wrong), with the effort
-    of all of them."""
-    ok = [r for r in tries if r.success]
-    best = min(ok or tries, key=lambda r: np.abs(r.q - seed).max() if r.success else r.position_error)
-    iterations = sum(r.iterations for r in tries)
-    return IKResult(best.q, best.position_error, best.orientation_error, best.success, iterations, wall, best.yaw)
-
-
-def timed_out_answer(seed: np.ndarray, yaw: float) -> IKResult:
-    """The answer of a solve that was not made because the candidate's IK time budget ran out."""
-    return IKResult(np.asarray(seed, dtype=float), np.inf, np.inf, False, 0, 0.0, yaw, timed_out=True)
-
-
-def quaternion_angle(a, b) -> float:
-    """Angle between two orientations given as quaternions (rad)."""
-    d = abs(float(np.dot(a, b))) / (np.linalg.norm(a) * np.linalg.norm(b))
-    return float(2 * np.arccos(min(1.0, d)))
 
 
 class Arm:

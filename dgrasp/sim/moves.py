@@ -10,77 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.sim.arm import Arm, IKResult, IKSolver
+from dgrasp.motion import GraspPlan, MovePlan, grasp_height, vertical_waypoints
+from dgrasp.sim.arm import Arm
+from dgrasp.sim.ik import IKSolver
 from dgrasp.sim.world import World
 from dgrasp.spec import ExperimentSpec
 from dgrasp.timing import Trapezoid, gripper_close_time
-
-VERTICAL_STEP = 0.04  # spacing of IK waypoints along a vertical move (m); keeps it straight within ~2 mm
-
-
-@dataclass(frozen=True)
-class MovePlan:
-    """A planned move: the trajectory (None when unreachable), the IK answers behind it, and why it failed."""
-
-    motion: Trapezoid | None
-    ik: tuple[IKResult, ...]
-    reason: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.motion is not None
-
-    @property
-    def duration(self) -> float:
-        return self.motion.duration if self.motion is not None else float("nan")
-
-    @property
-    def ik_wall_s(self) -> float:
-        return float(sum(r.wall_s for r in self.ik))
-
-    @property
-    def end(self) -> np.ndarray:
-        return self.motion.q1 if self.motion is not None else self.ik[-1].q
-
-
-@dataclass(frozen=True)
-class GraspPlan:
-    """Pre-grasp → hover above (x, y) → straight down to the grasp height: the two moves of t_pose."""
-
-    transfer: MovePlan
-    descent: MovePlan
-    yaw: float
-    target: tuple[float, float, float]
-
-    @property
-    def ok(self) -> bool:
-        return self.transfer.ok and self.descent.ok
-
-    @property
-    def duration(self) -> float:
-        """The planned t_pose (s): transfer plus descent."""
-        return self.transfer.duration + self.descent.duration
-
-    @property
-    def reason(self) -> str:
-        return self.transfer.reason or self.descent.reason
-
-    @property
-    def ik_calls(self) -> int:
-        return sum(not r.timed_out for r in (*self.transfer.ik, *self.descent.ik))
-
-    @property
-    def ik_wall_s(self) -> float:
-        return self.transfer.ik_wall_s + self.descent.ik_wall_s
-
-    @property
-    def joint_distance(self) -> float:
-        return sum(m.motion.joint_distance() for m in (self.transfer, self.descent) if m.motion is not None)
-
-
-def grasp_height(spec: ExperimentSpec) -> float:
-    """Grasp-frame height at which the finger pads are centred on the cube (m above the table)."""
-    return spec.scene.belt_height + spec.object.size / 2
 
 
 def plan_transfer(
@@ -97,16 +32,6 @@ def plan_transfer(
             f"unreachable: IK misses {tuple(np.round(xyz, 3))} by {result.position_error * 1000:.1f} mm",
         )
     return MovePlan(arm.plan([q_start, result.q]), (result,))
-
-
-def vertical_waypoints(z_from: float, z_to: float) -> int:
-    """Waypoints of a vertical move, the start included: each after the start costs one IK solve."""
-    return max(2, int(np.ceil(abs(z_to - z_from) / VERTICAL_STEP)) + 1)
-
-
-def grasp_solves(hover: float, z_grasp: float) -> int:
-    """IK solves of one candidate grasp plan: the transfer to the hover pose, then one per descent waypoint."""
-    return 1 + vertical_waypoints(hover, z_grasp) - 1
 
 
 def plan_vertical(arm: Arm, ik: IKSolver, q_start, xy, z_from: float, z_to: float, yaw: float) -> MovePlan:
@@ -144,14 +69,8 @@ def execute(world: World, motion: Trapezoid, settle: float = 0.0, step=None) -> 
     """Run a motion from now to its end (+ settle seconds), stepping with `step` (default world.step)."""
     start = world.t
     world.arm.follow(motion, start)
-    run_until(world, start + motion.duration + settle, step)
+    world.run_until(start + motion.duration + settle, step or world.step)
     return start
-
-
-def run_until(world: World, t_end: float, step=None) -> None:
-    step = step or world.step
-    while world.t < t_end - 1e-9:
-        step()
 
 
 def close_gripper(world: World, spec: ExperimentSpec) -> float:
@@ -178,14 +97,10 @@ def object_in_hand(world: World, spec: ExperimentSpec) -> bool:
     return bool(abs(local[0]) < half + 0.01 and abs(local[1]) < half + 0.01 and abs(local[2]) < half + 0.02)
 
 
-def plan_lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float) -> MovePlan:
-    """The lift: the grasp frame straight up by spec.arm.lift_height from z_grasp, from the arm's joints now."""
-    return plan_vertical(world.arm, ik, world.arm.q(), xy, z_grasp, z_grasp + spec.arm.lift_height, yaw)
-
-
 def lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float, step=None) -> MovePlan:
-    """Plan the lift and run it at once (the static primitive; a trial charges the planning first)."""
-    plan = plan_lift(world, ik, spec, xy, yaw, z_grasp)
+    """Plan the lift (straight up by spec.arm.lift_height from the arm's joints now) and run it at once: the static
+    primitive; a trial's controller plans it through its charged kinematics instead."""
+    plan = plan_vertical(world.arm, ik, world.arm.q(), xy, z_grasp, z_grasp + spec.arm.lift_height, yaw)
     if plan.ok:
         execute(world, plan.motion, step=step)
     return plan
@@ -213,13 +128,13 @@ def grasp_static(world: World, ik: IKSolver, spec: ExperimentSpec, q_pregrasp, x
     open_gripper(world, spec)
     execute(world, plan.transfer.motion)
     execute(world, plan.descent.motion, settle=0.05)
-    run_until(world, world.t + close_gripper(world, spec) + 0.1)
+    world.run_until(world.t + close_gripper(world, spec) + 0.1, world.step)
     if not object_in_hand(world, spec):
         return GraspOutcome(False, "missed", float("nan"))
     if not lift(world, ik, spec, xy, plan.yaw, z).ok:
         return GraspOutcome(False, "unreachable_lift", float("nan"))
     before = object_in_grasp_frame(world)
-    run_until(world, world.t + hold)
+    world.run_until(world.t + hold, world.step)
     slip = float(np.linalg.norm(object_in_grasp_frame(world) - before))
     success = held(world, spec)
     return GraspOutcome(success, "" if success else "dropped", slip)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dgrasp import paths
-from dgrasp.sim import moves
+from dgrasp.motion import grasp_height
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
@@ -24,7 +24,7 @@ def path_reach(spec: ExperimentSpec) -> tuple[bool, str]:
     ik = make_ik_solver(spec.planner.ik_solver, model, tol=spec.arm.ik_tol)
     try:
         seed = np.asarray(model.ready)
-        z_grasp = moves.grasp_height(spec)
+        z_grasp = grasp_height(spec)
         on_table = (points[:, 0] > x0) & (points[:, 0] < x1) & (points[:, 1] > y0) & (points[:, 1] < y1)
         for (x, y), heading in zip(points[on_table], headings[on_table], strict=True):
             low = ik.solve((x, y, z_grasp), heading, seed)

@@ -6,7 +6,9 @@ import functools
 
 import numpy as np
 
+from dgrasp.motion import PREGRASP_YAW, grasp_height
 from dgrasp.sim import moves
+from dgrasp.sim.kinematics import pregrasp_joints
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.sim.world import World
 from dgrasp.spec import ExperimentSpec
@@ -20,18 +22,12 @@ class SweepContext:
     """A world with the arm at the pre-grasp pose, saved once and restored before every point."""
 
     def __init__(self, spec: ExperimentSpec):
-        from dgrasp.sweep import sweep_yaw
-
         self.spec = spec
         self.world = World(spec, with_object=False)
         self.ik = make_ik_solver(spec.planner.ik_solver, self.world.model, tol=spec.arm.ik_tol)
-        self.yaw = sweep_yaw(spec)
-        self.z_grasp = moves.grasp_height(spec)
-        px, py = spec.arm.pregrasp
-        pre = self.ik.solve((px, py, spec.arm.hover), self.yaw, np.asarray(self.world.model.ready))
-        if not pre.success:
-            raise RuntimeError(f"the pre-grasp pose ({px}, {py}, {spec.arm.hover}) is unreachable for {spec.robot}")
-        self.q_pregrasp = pre.q
+        self.yaw = PREGRASP_YAW
+        self.z_grasp = grasp_height(spec)
+        self.q_pregrasp = pregrasp_joints(self.ik, spec, self.world.model)
         self.world.arm.reset(self.q_pregrasp)
         self.world.run_until(self.world.t + 0.1)
         self.t0 = self.world.t
@@ -53,22 +49,25 @@ class SweepContext:
             "reason": plan.reason,
         }
         if not plan.ok:
-            nan = float("nan")
-            return {
-                **row,
-                **dict.fromkeys(
-                    (
-                        "t_pose_estimate",
-                        "t_pose_actual",
-                        "offset",
-                        "t_transfer",
-                        "t_descent",
-                        "joint_distance",
-                        "final_error_mm",
-                    ),
-                    nan,
-                ),
-            }
+            return {**row, **dict.fromkeys(MEASURED, float("nan"))}
+        actual, err = self._run(plan)
+        return {
+            **row,
+            "t_pose_estimate": plan.duration,
+            "t_pose_actual": actual,
+            "offset": actual - plan.duration,
+            "t_transfer": plan.transfer.duration,
+            "t_descent": plan.descent.duration,
+            "joint_distance": plan.joint_distance,
+            "final_error_mm": err * 1000,
+            "reachable": bool(np.isfinite(actual)),
+            "reason": "" if np.isfinite(actual) else "did not settle within the tolerance",
+        }
+
+    def _run(self, plan) -> tuple[float, float]:
+        """Stream the transfer then the descent; the time until the grasp frame settles at the target (s, NaN if
+        it never does within SETTLE_WINDOW after the planned end) and the final position error (m)."""
+        world = self.world
         target = np.asarray(plan.target)
         start = world.t
         world.arm.follow(plan.transfer.motion, start)
@@ -89,18 +88,10 @@ class SweepContext:
             elif not still:
                 settled_at = None
         actual = (settled_at - start) if settled_at is not None else float("nan")
-        return {
-            **row,
-            "t_pose_estimate": plan.duration,
-            "t_pose_actual": actual,
-            "offset": actual - plan.duration,
-            "t_transfer": plan.transfer.duration,
-            "t_descent": plan.descent.duration,
-            "joint_distance": plan.joint_distance,
-            "final_error_mm": err * 1000,
-            "reachable": bool(np.isfinite(actual)),
-            "reason": "" if np.isfinite(actual) else "did not settle within the tolerance",
-        }
+        return actual, err
+
+
+MEASURED = ("t_pose_estimate", "t_pose_actual", "offset", "t_transfer", "t_descent", "joint_distance", "final_error_mm")
 
 
 @functools.lru_cache(maxsize=4)

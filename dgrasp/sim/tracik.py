@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 
+from dgrasp.motion import IKResult
 from dgrasp.sim import console_to_log
-from dgrasp.sim.arm import IKResult, IKSolver, best_answer, quaternion_angle
+from dgrasp.sim.ik import IKSolver, best_answer, quaternion_angle
 from dgrasp.sim.robots import RobotModel, down_quaternion
 
 MISSING = 'planner.ik_solver: trac_ik needs the optional extra: pip install -e ".[tracik]"'

@@ -1,29 +1,24 @@
 """The physical world of a trial: one DIRECT physics client with the table, a carrier, the object and the arm.
 
-The object moves only by contact. A linear belt is a static box held at its home pose whose base velocity is the
-belt's surface velocity; a circle is a static turntable that really rotates; a sinusoid is a static carrier plate
-moved along the path with its velocity set, so friction carries the object. Nothing writes the object's pose or
+The object moves only by contact with its carrier (dgrasp/sim/carriers.py). Nothing writes the object's pose or
 velocity after it is placed at rest.
 """
 
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
-from pybullet_utils.bullet_client import BulletClient
 
 from dgrasp import paths
 from dgrasp.sim.arm import Arm, new_client
+from dgrasp.sim.carriers import box, make_carrier
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
 
 TABLE_THICKNESS = 0.05
-PLATE_MARGIN = 0.05  # carrier plate half-size beyond the object's half-size (m)
-TURNTABLE_MARGIN = 0.08  # turntable radius beyond the circle radius (m)
 
 
 class WorldError(RuntimeError):
@@ -43,83 +38,6 @@ class ObjectState:
     yaw: float
     velocity: np.ndarray
     quaternion: np.ndarray
-
-
-class Carrier(ABC):
-    """Moves the object by contact. `update(t)` sets the carrier for the step that starts at trial time t."""
-
-    body: int
-
-    @abstractmethod
-    def update(self, t: float) -> None:
-        """Pose and velocity of the carrier for the step starting at trial time t (s)."""
-
-
-class LinearBelt(Carrier):
-    """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0)."""
-
-    def __init__(self, client: BulletClient, path: paths.LinearPath, spec: ExperimentSpec):
-        self.client, self.path = client, path
-        (y0, y1), h = spec.scene.table_y, spec.scene.belt_height
-        self.home = [path.x, (y0 + y1) / 2, h / 2]
-        half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
-        self.body = _box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
-        client.changeDynamics(self.body, -1, lateralFriction=1.0)
-
-    def update(self, t: float) -> None:
-        vy = self.path.direction * float(self.path.speed(t))
-        self.client.resetBasePositionAndOrientation(self.body, self.home, (0, 0, 0, 1))
-        self.client.resetBaseVelocity(self.body, [0.0, vy, 0.0], [0.0, 0.0, 0.0])
-
-
-class CarrierPlate(Carrier):
-    """A static plate moved along the path each step, turned to the path's heading, with its linear and angular
-    velocity set to the path's: friction carries the object, whose faces stay aligned with its motion."""
-
-    def __init__(self, client: BulletClient, path: paths.Path, spec: ExperimentSpec, start_time: float, dt: float):
-        self.client, self.path, self.dt = client, path, dt
-        self.z = spec.scene.belt_height / 2
-        half = spec.object.size / 2 + PLATE_MARGIN
-        x, y = path.position(start_time)
-        self.heading0 = float(path.heading(start_time))
-        self.body = _box(client, [half, half, self.z], [x, y, self.z], mass=0.0, color=(0.2, 0.3, 0.6, 1))
-        client.changeDynamics(self.body, -1, lateralFriction=1.0)
-
-    def update(self, t: float) -> None:
-        x, y = self.path.position(t)
-        vx, vy = self.path.velocity(t)
-        h0, h1 = self.path.heading(t), self.path.heading(t + self.dt)
-        turn = math.remainder(float(h1 - h0), 2 * math.pi) / self.dt
-        quat = self.client.getQuaternionFromEuler([0.0, 0.0, float(h0) - self.heading0])
-        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], quat)
-        self.client.resetBaseVelocity(self.body, [float(vx), float(vy), 0.0], [0.0, 0.0, turn])
-
-
-class Turntable(Carrier):
-    """A static disc about the circle's centre, turned each step to the path's angle with its angular velocity set."""
-
-    def __init__(self, client: BulletClient, path: paths.CircularPath, spec: ExperimentSpec):
-        self.client, self.path = client, path
-        h = spec.scene.belt_height
-        self.center = [float(path.center[0]), float(path.center[1]), h / 2]
-        radius = path.radius + TURNTABLE_MARGIN
-        shape = client.createCollisionShape(pb.GEOM_CYLINDER, radius=radius, height=h)
-        visual = client.createVisualShape(pb.GEOM_CYLINDER, radius=radius, length=h, rgbaColor=(0.25, 0.25, 0.3, 1))
-        self.body = client.createMultiBody(0.0, shape, visual, self.center)
-        client.changeDynamics(self.body, -1, lateralFriction=1.0)
-
-    def update(self, t: float) -> None:
-        turned = self.path.direction * (float(self.path.arc(t)) - self.path.offset) / self.path.radius
-        omega = self.path.direction * float(self.path.speed(t)) / self.path.radius
-        quat = self.client.getQuaternionFromEuler([0.0, 0.0, turned])
-        self.client.resetBasePositionAndOrientation(self.body, self.center, quat)
-        self.client.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, omega])
-
-
-def _box(client: BulletClient, half, position, mass: float, color) -> int:
-    shape = client.createCollisionShape(pb.GEOM_BOX, halfExtents=list(half))
-    visual = client.createVisualShape(pb.GEOM_BOX, halfExtents=list(half), rgbaColor=list(color))
-    return client.createMultiBody(mass, shape, visual, list(position))
 
 
 class World:
@@ -149,7 +67,7 @@ class World:
         c.setGravity(0, 0, -9.81)
         c.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
         (x0, x1), (y0, y1) = spec.scene.table_x, spec.scene.table_y
-        self.table = _box(
+        self.table = box(
             c,
             [(x1 - x0) / 2, (y1 - y0) / 2, TABLE_THICKNESS / 2],
             [(x0 + x1) / 2, (y0 + y1) / 2, -TABLE_THICKNESS / 2],
@@ -158,12 +76,7 @@ class World:
         )
         self.path = paths.from_spec(spec.path, offset=start_offset)
         self.t = self.path.profile.start_time
-        if spec.path.type == "linear":
-            self.carrier: Carrier = LinearBelt(c, self.path, spec)
-        elif spec.path.type == "circular":
-            self.carrier = Turntable(c, self.path, spec)
-        else:
-            self.carrier = CarrierPlate(c, self.path, spec, self.t, self.dt)
+        self.carrier = make_carrier(c, self.path, spec, self.dt)
         self.surface_z = spec.scene.belt_height
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
@@ -197,11 +110,16 @@ class World:
             self.t += self.dt
         self.check()
 
-    def run_until(self, t_end: float) -> None:
-        """Step until sim time reaches t_end (s)."""
-        n = int(np.ceil((t_end - self.t) / self.dt - 1e-9))
-        if n > 0:
-            self.step(n)
+    def run_until(self, t_end: float, step=None) -> None:
+        """Step until sim time reaches t_end (s): in one batch, or by calling `step()` (a caller's own step with
+        bookkeeping) until then."""
+        if step is None:
+            n = int(np.ceil((t_end - self.t) / self.dt - 1e-9))
+            if n > 0:
+                self.step(n)
+            return
+        while self.t < t_end - 1e-9:
+            step()
 
     def check(self) -> None:
         """Raise WorldError when the object's state is non-finite or it has left the table."""

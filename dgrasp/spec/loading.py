@@ -105,6 +105,19 @@ def _check_removed(data: dict, source: str) -> None:
 _MISSING = object()
 
 
+SECTIONS = {  # what a cached resource depends on, by use: the one list of each
+    "resources": ("robot", "sim", "scene", "arm", "object", "planner"),  # IK, planning arm, t_pose table
+    "reach": ("robot", "scene", "arm", "object", "path", "planner"),  # whether a path comes within reach
+}
+
+
+def sections_json(spec: ExperimentSpec, use: str) -> str:
+    """The spec reduced to the sections that `use` depends on (defaults elsewhere), as canonical JSON: a cache key
+    under which settings that differ only in other sections share the resource."""
+    keep = spec.model_dump(include=set(SECTIONS[use]))
+    return ExperimentSpec.model_validate(keep).model_dump_json()
+
+
 def validate_spec(data: dict, source: str) -> ExperimentSpec:
     """Validate a spec dict; raise SpecError naming `source`, the dotted key and what is allowed."""
     _check_removed(data, source)

@@ -73,13 +73,17 @@ def _row(key: str, field: Any) -> dict:
     default = field.default
     if isinstance(default, tuple):
         default = list(default)
-    return {
-        "key": key,
-        "types": None,
-        "default": default,
-        "allowed": allowed_text(field.annotation, field.metadata),
-        "description": field.description or "",
-    }
+    extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+    allowed = _registry_text(extra["choices"]) if "choices" in extra else allowed_text(field.annotation, field.metadata)
+    return {"key": key, "types": None, "default": default, "allowed": allowed, "description": field.description or ""}
+
+
+def _registry_text(where: str) -> str:
+    """The names of a registry ("module:NAME", a dict) as choices: fields whose values a registry defines."""
+    import importlib
+
+    module, _, name = where.partition(":")
+    return " \\| ".join(getattr(importlib.import_module(module), name))
 
 
 def allowed_text(annotation: Any, metadata: list | tuple = ()) -> str:

@@ -170,6 +170,24 @@ class PlannerSpec(Section):
     )
 
 
+class ControllerSpec(Section):
+    type: Annotated[str, Strict()] = Field(
+        "intercept",
+        description="Which controller grasps: intercept (the paper's: wait at the predicted intercept and close "
+        "as the object arrives).",
+        json_schema_extra={"choices": "dgrasp.controllers:CONTROLLERS"},
+    )
+
+    @field_validator("type")
+    @classmethod
+    def _known(cls, value: str) -> str:
+        from dgrasp.controllers import CONTROLLERS
+
+        if value not in CONTROLLERS:
+            raise ValueError(f"controller.type: unknown controller {value!r}; allowed: {', '.join(CONTROLLERS)}")
+        return value
+
+
 class GripperSpec(Section):
     max_opening: Annotated[Num, Field(gt=0, le=0.2)] = Field(0.08, description="Finger opening when open (m).")
     velocity: Annotated[Num, Field(gt=0, le=1)] = Field(
@@ -199,6 +217,7 @@ class ExperimentSpec(Section):
     observer: ObserverSpec = ObserverSpec()
     predictor: PredictorSpec = PredictorSpec()
     planner: PlannerSpec = PlannerSpec()
+    controller: ControllerSpec = ControllerSpec()
     gripper: GripperSpec = GripperSpec()
     evaluate: EvaluateSpec = EvaluateSpec()
 

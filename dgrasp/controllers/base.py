@@ -1,0 +1,153 @@
+"""What every controller is: a state machine over the environment's steps, with the records it reports.
+
+A controller sees only what the robot may know: each StepResult (clock, new observations, whether its trajectory
+still runs, until when its planning thread is busy) and the robot's own kinematics (`Robot`, every solve charged
+to the sim clock). It never touches the world. It reports decisions (typed records below) that the recorder turns
+into trials.csv columns, and says when it is finished and why.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any, Protocol
+
+import numpy as np
+
+from dgrasp.failures import Failure
+from dgrasp.interface import Command, StepResult
+
+
+class Phase(str, Enum):
+    """The phases a trial goes through; `str` values are what renders and logs show."""
+
+    RAMP = "ramp"
+    OBSERVING = "observing"
+    THINKING = "thinking"
+    MOVING = "moving"
+    DESCENDING = "descending"
+    WAITING = "waiting"
+    TRACKING = "tracking"
+    CLOSING = "closing"
+    LIFTING = "lifting"
+    DONE = "done"
+
+
+WATCHING = (Phase.RAMP, Phase.OBSERVING, Phase.THINKING)  # the arm is parked: the robot only watches
+
+
+class Robot(Protocol):
+    """The robot's own kinematics as a controller may use them (implemented in dgrasp/sim/kinematics.py)."""
+
+    q_pregrasp: np.ndarray
+    z_grasp: float
+    t_pose: Callable[[np.ndarray], np.ndarray]
+    finger_footprint: tuple[float, float]
+    ledger: Any  # the trial's ComputeLedger: read-only for controllers
+
+    def reach(self, xy: np.ndarray, yaw: float) -> Any: ...  # a candidate's grasp plan, within planner.ik_timeout
+
+    def plan_transfer(self, q_start, xyz, yaw: float, both_yaws: bool = True) -> Any: ...
+
+    def plan_vertical(self, q_start, xy, z_from: float, z_to: float, yaw: float) -> Any: ...
+
+    def joint_positions(self) -> np.ndarray: ...  # proprioception (rad)
+
+
+# -- decisions: what a controller reports, for the recorder ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Committed:
+    """The controller commits to an intercept: the plan and its chosen candidate. `predict` is the prediction at
+    this instant (valid only while the recorder handles this record)."""
+
+    plan: Any
+    predict: Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Closed:
+    """The fingers have reached the object's width at the grasp point (x, y) (m); `heading` is the path's direction
+    there (rad), along which the recorder measures how early or late the object is."""
+
+    point: np.ndarray
+    heading: float
+
+
+@dataclass(frozen=True)
+class Settled:
+    """The fingers have squeezed: the object should now be between them."""
+
+
+@dataclass(frozen=True)
+class Lifted:
+    """The lift has ended at sim time t (s): the grasp time, if the object is then held."""
+
+    t: float
+
+
+Decision = Committed | Closed | Settled | Lifted
+
+
+@dataclass
+class Outcome:
+    """How a controller finished: `failure` None claims success (the recorder judges it), else the reason."""
+
+    failure: Failure | None
+    detail: str = ""
+
+
+@dataclass
+class TrialView:
+    """What a renderer may show after each step: the phase and, once decided, the intercept (x, y) and the
+    predicted path at the decision (N, 2)."""
+
+    phase: str
+    intercept: tuple[float, float] | None = None
+    predicted: np.ndarray | None = None
+
+
+class Controller(ABC):
+    """Base of every controller: `reset` once, then after every step `observe` (absorb what was seen) and `act`
+    (decide; return commands or None). Decisions go to `report` at once (the recorder may end the trial there);
+    `outcome` is set when finished."""
+
+    def __init__(self, spec):
+        self.spec = spec
+        self.phase = Phase.RAMP
+        self.outcome: Outcome | None = None
+        self.report: Callable[[Decision], None] = lambda decision: None  # the recorder's, set by the trial
+
+    @abstractmethod
+    def reset(self, robot: Robot, first: StepResult) -> Command | Sequence[Command] | None:
+        """Start a trial; `first` is the step result at the start of the ramp."""
+
+    def observe(self, step: StepResult) -> None:  # noqa: B027 - a controller that ignores observations may keep it
+        """Absorb the observations of a step (no decisions here)."""
+
+    @abstractmethod
+    def act(self, step: StepResult) -> Command | Sequence[Command] | None:
+        """Decide after a step; return what to do next (None: carry on)."""
+
+    def finish(self, failure: Failure | None, detail: str = "") -> None:
+        if self.outcome is None:
+            self.outcome = Outcome(failure, detail)
+
+    @property
+    def committed(self) -> bool:
+        """Whether the controller has committed to a grasp (the arm is on its way)."""
+        return False
+
+    def gave_up(self) -> Failure:
+        """Why the object got away before the controller committed (used when the trial ends that way)."""
+        return Failure.NOT_ATTEMPTED
+
+    def metrics(self) -> dict:
+        """The controller's own columns of trials.csv (see dgrasp.metrics.TrialResult)."""
+        return {}
+
+    def view(self) -> TrialView:
+        return TrialView(self.phase.value)

@@ -1,0 +1,256 @@
+"""The paper's interception controller as an explicit state machine (pure: it sees the world only through the
+environment's step results and the robot's charged kinematics).
+
+observe → converge → plan (charged; the world runs while it thinks) → move above the intercept → descend → wait,
+re-timing the close from new observations and shifting the gripper when the predicted crossing point moves →
+close t_gripper before the object's arrival → squeeze → plan the lift (charged) → lift → hold.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
+from dgrasp.controllers.refine import ArrivalRefiner
+from dgrasp.failures import Failure
+from dgrasp.intercept import InterceptPlan, InterceptPlanner
+from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
+from dgrasp.predict.setup import predictor_for
+from dgrasp.timing import gripper_close_time
+
+LIFT_HOLD = 0.3  # hold after the lift before judging (s)
+CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
+EPS = 1e-9  # s: a wait "until T" ends at the first step at or after T − EPS
+
+
+class InterceptController(Controller):
+    """The paper's pipeline (Algorithm 4) with dgrasp's arrival refinement; phases are `Phase` members."""
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        self.predictor = predictor_for(spec)
+        self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
+        self.plan: InterceptPlan | None = None  # committed
+        self.pending: InterceptPlan | None = None  # planned, being thought about
+        self.observed = 0
+        self.until = -np.inf
+        self.stage = ""
+        self.motion_end = -np.inf
+        self.t_converged = np.nan
+        self.last_reason = ""
+        self.plans = self.candidates = self.feasible = 0
+        self.plan_wall = 0.0
+        self.refiner: ArrivalRefiner | None = None
+        self.lift = None
+
+    # -- the controller protocol ---------------------------------------------------------------------------
+
+    def reset(self, robot, first: StepResult):
+        self.robot = robot
+        self.hold_q = np.asarray(robot.q_pregrasp, dtype=float)
+        self.planner = self._planner(robot)
+        return self.act(first)
+
+    def observe(self, step: StepResult) -> None:
+        for obs in step.observations:
+            self.predictor.update(obs.t, obs.x, obs.y)
+
+    def act(self, step: StepResult):
+        """Run the state machine at the step's time until a state needs the world to move on."""
+        out: list = []
+        handlers = {
+            Phase.RAMP: self._ramp,
+            Phase.OBSERVING: self._observing,
+            Phase.THINKING: self._thinking,
+            Phase.MOVING: self._moving,
+            Phase.DESCENDING: self._descending,
+            Phase.WAITING: self._waiting,
+            Phase.CLOSING: self._closing,
+            Phase.LIFTING: self._lifting,
+        }
+        while self.outcome is None and not handlers[self.phase](step.t, out):
+            pass
+        return tuple(out) or None
+
+    @property
+    def committed(self) -> bool:
+        return self.plan is not None
+
+    def gave_up(self) -> Failure:
+        """Never converged; candidates refused by their IK budget in some pass (the time it wasted is the cause of
+        what followed); or no intercept in time."""
+        if np.isnan(self.t_converged):
+            return Failure.NOT_CONVERGED
+        if self.last_reason.startswith("ik_timeout") or self.robot.ledger.timeouts:
+            return Failure.IK_TIMEOUT
+        return Failure.NO_FEASIBLE_INTERCEPT
+
+    def view(self) -> TrialView:
+        if self.plan is None or self.plan.chosen is None:
+            return TrialView(self.phase.value)
+        return TrialView(self.phase.value, self.plan.chosen.xy, self.plan.predicted)
+
+    def metrics(self) -> dict:
+        c = self.plan.chosen if self.plan is not None else None
+        nan = float("nan")
+        omega = self.predictor.omega
+        refiner = self.refiner
+        return {
+            "t_intercept": c.t if c else nan,
+            "intercept_x": c.xy[0] if c else nan,
+            "intercept_y": c.xy[1] if c else nan,
+            "plan_wall_s": self.plan_wall,
+            "observations": self.predictor.n,
+            "t_converged": float(self.t_converged),
+            "plans": self.plans,
+            "ik_candidates": self.candidates,
+            "ik_feasible": self.feasible,
+            "t_pose_planned": c.t_pose if c else nan,
+            "t_arrival_planned": c.t if c else nan,
+            "t_arrival_refined": refiner.t_arrival_refined if refiner else nan,
+            "corrections": refiner.corrections if refiner else 0,
+            "omega": float(omega) if omega is not None else nan,
+        }
+
+    # -- phases: each returns True when the world must step, False to run the next phase now ----------------
+
+    def _wait(self, t: float) -> bool:
+        return t < self.until - EPS
+
+    def _ramp(self, t: float, out: list) -> bool:
+        if t < -EPS:
+            return True
+        self.phase = Phase.OBSERVING
+        return True
+
+    def _observing(self, t: float, out: list) -> bool:
+        p = self.predictor
+        if p.n == self.observed or not p.converged():
+            self.observed = p.n if p.converged() else self.observed
+            if t >= self.spec.planner.horizon:
+                self.finish(self.gave_up(), self.last_reason or "no intercept within the planning horizon")
+            return True
+        self.observed = p.n
+        if np.isnan(self.t_converged):
+            self.t_converged = t
+        plan = self.planner.plan(t, p.predict)
+        self.plans += 1
+        self.candidates += len(plan.candidates)
+        self.feasible += sum(c.feasible for c in plan.candidates)
+        self.plan_wall += plan.wall_s
+        self.last_reason = plan.reason
+        self.pending, self.until, self.phase = plan, t + plan.compute_s, Phase.THINKING
+        return False
+
+    def _thinking(self, t: float, out: list) -> bool:
+        if self._wait(t):
+            return True
+        plan, self.phase = self.pending, Phase.OBSERVING
+        if plan.ok:
+            self._commit(plan, t, out)
+            return False
+        if t >= self.spec.planner.horizon:
+            self.finish(self.gave_up(), plan.reason or "no intercept within the horizon")
+        return True
+
+    def _commit(self, plan: InterceptPlan, t: float, out: list) -> None:
+        self.plan = plan
+        self.report(Committed(plan, self.predictor.predict))
+        self.phase = Phase.MOVING
+        self._follow(plan.payload.transfer.motion, t, out)
+
+    def _follow(self, motion, start: float, out: list) -> None:
+        out.append(FollowTrajectory(motion, start))
+        self.hold_q, self.motion_end = motion.q1.copy(), start + motion.duration
+        self.until = start + motion.duration
+
+    def _moving(self, t: float, out: list) -> bool:
+        if self._wait(t):
+            return True
+        self.phase = Phase.DESCENDING
+        self._follow(self.plan.payload.descent.motion, t, out)
+        return False
+
+    def _descending(self, t: float, out: list) -> bool:
+        if self._wait(t):
+            return True
+        self.phase = Phase.WAITING
+        c = self.plan.chosen
+        self.refiner = ArrivalRefiner(self.spec, self.predictor, self.robot, c.t, c.xy, self.plan.payload)
+        return False
+
+    def _waiting(self, t: float, out: list) -> bool:
+        refiner = self.refiner
+        move = refiner.refine(t, self.hold_q, moving=t < self.motion_end, t_gripper=self.t_gripper)
+        if move is not None:
+            motion, start = move
+            self._follow(motion, start, out)
+        if t >= refiner.t_arrive - self.t_gripper - EPS and not t < self.motion_end:
+            refiner.t_arrival_refined = refiner.t_arrive
+            self.phase, self.stage = Phase.CLOSING, "squeeze"
+            g = self.spec.gripper
+            out += [Perceive(False), SetGripper(0.0, g.velocity / 2, g.force)]
+            self.until = t + self.t_gripper
+            return False
+        return True
+
+    def _closing(self, t: float, out: list) -> bool:
+        if self._wait(t):
+            return True
+        grasp = self.plan.payload
+        if self.stage == "squeeze":
+            self.report(Closed(np.asarray(self.refiner.point, dtype=float), self.plan.chosen.yaw))
+            self.stage, self.until = "settle", t + CLOSE_SETTLE
+            return False
+        if self.stage == "settle":
+            self.report(Settled())  # the recorder ends the trial here if the object is not between the fingers
+            before = self.robot.ledger.charged_s
+            z = grasp.target[2]
+            xy = self.plan.chosen.xy
+            q = self.robot.joint_positions()
+            self.lift = self.robot.plan_vertical(q, xy, z, z + self.spec.arm.lift_height, grasp.yaw)
+            self.stage, self.until = "planning lift", t + self.robot.ledger.charged_s - before
+            return False
+        self.phase, self.stage = Phase.LIFTING, "lifting"
+        if not self.lift.ok:
+            self.finish(Failure.UNREACHABLE_LIFT, "no IK for the lift")
+            return True
+        self._follow(self.lift.motion, t, out)
+        return False
+
+    def _lifting(self, t: float, out: list) -> bool:
+        if self._wait(t):
+            return True
+        if self.stage == "lifting":
+            self.report(Lifted(t))
+            self.stage, self.until = "holding", t + LIFT_HOLD
+            return False
+        self.finish(None)
+        return True
+
+    # -- set-up ---------------------------------------------------------------------------------------------
+
+    def _planner(self, robot) -> InterceptPlanner:
+        spec, p = self.spec, self.spec.planner
+        (x0, x1), (y0, y1) = spec.scene.table_x, spec.scene.table_y
+        margin = spec.object.size
+
+        def in_workspace(points: np.ndarray) -> np.ndarray:
+            x, y = points[:, 0], points[:, 1]
+            return (x > x0 + margin) & (x < x1 - margin) & (y > y0 + margin) & (y < y1 - margin)
+
+        return InterceptPlanner(
+            t_pose=robot.t_pose,
+            t_gripper=self.t_gripper,
+            horizon=p.horizon,
+            dt=p.dt,
+            k=p.k,
+            spacing=p.spacing,
+            margin=p.margin,
+            reach=robot.reach,
+            compute=robot.ledger,
+            in_workspace=in_workspace,
+            object_size=spec.object.size,
+            opening=spec.gripper.max_opening,
+            finger=robot.finger_footprint,
+        )

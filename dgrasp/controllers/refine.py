@@ -1,0 +1,44 @@
+"""While the gripper waits at the intercept: re-time the close from every new observation, and shift the gripper
+(a short straight move, charged) when the predicted crossing point moves away from it (pure)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dgrasp.intercept import arrival_time
+
+REFINE_WINDOW = 0.5  # arrival-time refinement searches ± this around the current estimate (s)
+MAX_CORRECTIONS = 3  # gripper shifts while waiting for the object
+CORRECT_TOL = 0.0015  # shift the gripper when the predicted crossing point is this far from it (m)
+ARRIVAL_DT = 0.002  # s: the refinement's search step
+
+
+class ArrivalRefiner:
+    """The arrival time and grasp point while waiting; `refine` returns a correction move (motion, start) or None."""
+
+    def __init__(self, spec, predictor, robot, t_arrive: float, point, grasp):
+        self.spec, self.predictor, self.robot, self.grasp = spec, predictor, robot, grasp
+        self.t_arrive, self.point = t_arrive, np.asarray(point, dtype=float)
+        self.seen = -1
+        self.corrections = 0
+        self.t_arrival_refined = float("nan")
+
+    def refine(self, t: float, hold_q: np.ndarray, moving: bool, t_gripper: float):
+        """After a new observation: the latest predicted arrival; a shift if the crossing point moved and it fits."""
+        if not self.spec.planner.refine_arrival or self.predictor.n == self.seen:
+            return None
+        self.seen = self.predictor.n
+        predict = self.predictor.predict
+        self.t_arrive = arrival_time(predict, self.point, self.t_arrive, REFINE_WINDOW, ARRIVAL_DT)
+        crossing = np.asarray(predict(np.array([self.t_arrive])))[0]
+        if self.corrections >= MAX_CORRECTIONS or np.linalg.norm(crossing - self.point) <= CORRECT_TOL or moving:
+            return None
+        ledger = self.robot.ledger
+        before = ledger.charged_s
+        move = self.robot.plan_transfer(hold_q, (*crossing, self.grasp.target[2]), self.grasp.yaw, both_yaws=False)
+        start = t + ledger.charged_s - before
+        if not (move.ok and start + move.duration < self.t_arrive - t_gripper):
+            return None
+        self.point, self.corrections = crossing, self.corrections + 1
+        self.t_arrive = arrival_time(predict, self.point, self.t_arrive, REFINE_WINDOW, ARRIVAL_DT)
+        return move.motion, start

@@ -1,0 +1,134 @@
+"""The environment of one trial: it owns the World, the observer, the trial clock and the compute charging.
+
+`reset(trial)` builds the world for trial i (seeded from SeedSequence([seed, i])), with the arm at the spec's
+pre-grasp pose and the gripper open; `step(command)` applies the controller's commands and advances the physics one
+step, returning what the robot may know (StepResult). The controller's handle on the robot is `robot` (its charged
+kinematics); `world` is the simulator's truth, for the recorder and renderers only.
+
+Compute: every charge to the trial's ledger (planning passes, IK solves, Think) keeps the robot's planning thread
+busy for that long from the moment it was made; a command given while busy takes effect when it is free.
+Perception runs beside it: an observation is available `cost` seconds after its sample (dgrasp.observe).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+import numpy as np
+
+from dgrasp.compute import ComputeLedger
+from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult, Think
+from dgrasp.observe import make_observer
+from dgrasp.spec import ExperimentSpec, sections_json
+
+EPS = 1e-9  # s
+
+
+def trial_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
+    """The one random generator of trial `trial`: seeded from SeedSequence([seed, trial])."""
+    return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]))
+
+
+@functools.lru_cache(maxsize=8)
+def _setting(key: str):
+    from dgrasp.sim.kinematics import ArmResources
+    from dgrasp.sweep import tpose_table
+
+    spec = ExperimentSpec.model_validate_json(key)
+    return ArmResources(spec), tpose_table(spec)
+
+
+def setting_resources(spec: ExperimentSpec):
+    """This process's (ArmResources, t_pose table) for a setting: built once, shared by its trials."""
+    return _setting(sections_json(spec, "resources"))
+
+
+class Env:
+    """One trial at a time of `spec`. Use as a context manager, or call close()."""
+
+    def __init__(self, spec: ExperimentSpec, visual: bool | None = None):
+        self.spec, self.visual = spec, visual
+        self.res, self.table = setting_resources(spec)
+        self.world = None
+
+    def reset(self, trial: int) -> StepResult:
+        """Build trial `trial`'s world; the first StepResult is at the start of the carrier's ramp (t < 0)."""
+        from dgrasp.sim.kinematics import Kinematics
+        from dgrasp.sim.world import World
+
+        self.close()
+        spec = self.spec
+        self.trial, self.rng = trial, trial_rng(spec, trial)
+        self.start_offset = float(self.rng.uniform(-spec.evaluate.start_jitter, spec.evaluate.start_jitter))
+        self.world = World(spec, start_offset=self.start_offset, visual=self.visual)
+        self.ledger = ComputeLedger(self.res.compute_model())
+        self.robot = Kinematics(self.res, self.table, self.ledger, self.world.arm.q)
+        self.observer = make_observer(spec, self.rng, self.world)
+        self.world.arm.reset(self.res.q_pregrasp)
+        self.world.arm.set_gripper(spec.gripper.max_opening / 2, 1.0, spec.gripper.force)
+        self.pending: list = []
+        self.perceiving = True
+        self.busy_until, self._accounted = -np.inf, 0.0
+        return StepResult(self.world.t)
+
+    @property
+    def t(self) -> float:
+        return self.world.t
+
+    def step(self, command=None) -> StepResult:
+        """Apply `command` (one, a sequence, or None), advance one physics step, and perceive."""
+        self._account()
+        for c in command if isinstance(command, Sequence) else (command,) if command is not None else ():
+            self._apply(c)
+        self.world.step()
+        t = self.world.t
+        missed = 0
+        if self.perceiving and self.observer.due(t) and t >= 0:
+            obs = self.observer.observe(self.world)
+            if obs is None:
+                missed = 1
+            else:
+                self.pending.append(obs)
+        released = []
+        while self.pending and self.pending[0].ready <= t + EPS:
+            released.append(self.pending.pop(0))
+        return StepResult(t, tuple(released), missed, self.world.arm.moving(t), self.busy_until)
+
+    def _account(self) -> None:
+        """Compute charged since the last step occupies the planning thread from now (or from when it frees)."""
+        owed = self.ledger.charged_s - self._accounted
+        if owed > 0:
+            self.busy_until = max(self.busy_until, self.world.t) + owed
+            self._accounted = self.ledger.charged_s
+
+    def _apply(self, command) -> None:
+        arm = self.world.arm
+        if isinstance(command, FollowTrajectory):
+            start = self.world.t if command.start is None else command.start
+            arm.follow(command.motion, self.busy_until if start < self.busy_until - EPS else start)
+        elif isinstance(command, SetGripper):
+            arm.set_gripper(command.opening, command.speed, command.force)
+        elif isinstance(command, Perceive):
+            self.perceiving = command.on
+        elif isinstance(command, Think):
+            self.ledger.charge_think(command.seconds)
+            self._account()
+        else:
+            raise TypeError(f"unknown command {command!r}")
+
+    def proprioception(self) -> dict:
+        """The robot's own state: arm joints (rad) and velocities (rad/s), finger opening (m)."""
+        arm = self.world.arm
+        return {"q": arm.q(), "qd": arm.qd(), "opening": arm.finger_opening()}
+
+    def close(self) -> None:
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+
+    def __enter__(self) -> Env:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,228 @@
+"""The recorder: the environment's truth and the controller's decisions become one TrialResult (a trials.csv row).
+
+The recorder is the only part of a trial that judges with the simulator's truth: where the object really is at the
+planned intercept and when the fingers close, whether the arm touches what it must not, whether the object is
+between the fingers and held at lift height. It raises `Stop` to end a trial with a failure reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from dgrasp.controllers.base import Closed, Committed, Lifted, Phase, Settled
+from dgrasp.failures import Failure
+
+HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
+WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
+NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One row of trials.csv. Times are sim seconds from the first observation unless named *_wall_s."""
+
+    trial: int
+    seed: int
+    path: str
+    speed: float
+    success: bool = False
+    failure_reason: str = ""
+    grasp_time: float = NAN
+    t_intercept: float = NAN
+    intercept_x: float = NAN
+    intercept_y: float = NAN
+    pred_error: float = NAN
+    plan_wall_s: float = 0.0
+    observations: int = 0
+    t_converged: float = NAN
+    plans: int = 0
+    ik_candidates: int = 0
+    ik_feasible: int = 0
+    compute_charged_s: float = 0.0
+    ik_solves: int = 0
+    compute_wall_s: float = 0.0
+    t_pose_planned: float = NAN
+    t_arrival_planned: float = NAN
+    t_arrival_refined: float = NAN
+    close_offset: float = NAN
+    lateral_error: float = NAN
+    corrections: int = 0
+    start_offset: float = NAN
+    omega: float = NAN
+    frames: int = 0
+    frames_missed: int = 0
+    frames_occluded: int = 0
+    frames_out_of_view: int = 0
+    frames_missed_watching: int = 0
+    obs_error_mean: float = NAN
+    sim_s: float = NAN
+    wall_s: float = NAN
+    pred_err_h025: float = NAN
+    pred_err_h050: float = NAN
+    pred_err_h100: float = NAN
+    pred_err_h200: float = NAN
+    pred_err_h300: float = NAN
+    detail: str = ""
+    example: list | None = field(default=None, compare=False, repr=False)
+
+    def row(self) -> dict:
+        """The trials.csv row (everything but the example trace)."""
+        out = asdict(self)
+        del out["example"]
+        return out
+
+
+def failed_result(spec, trial: int, reason: Failure, detail: str) -> TrialResult:
+    """The row of a trial that produced no result of its own (its worker crashed or timed out)."""
+    return TrialResult(trial, spec.seed, spec.path.type, spec.path.speed, failure_reason=reason.value, detail=detail)
+
+
+class Stop(Exception):
+    """Ends a trial with a failure reason."""
+
+    def __init__(self, reason: Failure, detail: str):
+        self.reason, self.detail = reason, detail
+        super().__init__(f"{reason.value}: {detail}")
+
+
+class Recorder:
+    """Watches one trial: `after_step` after every physics step, `on_decision` for every controller decision."""
+
+    def __init__(self, env, example: bool = False):
+        self.env, self.spec, self.world = env, env.spec, env.world
+        self.example: list | None = [] if example else None
+        self.failure, self.detail = "", ""
+        self.success, self.grasp_time = False, NAN
+        self.plan = None
+        self.predicted_at_intercept = None
+        self.actual_at_intercept = None
+        self.horizon_errors: dict[str, float] = {}
+        self.close_offset = self.lateral_error = NAN
+        self.missed_watching = 0
+        self.t_lifted = NAN
+
+    # -- after each step --------------------------------------------------------------------------------------
+
+    def after_step(self, step, phase: Phase) -> None:
+        """Judge the step just taken, in the phase the controller was in during it."""
+        if self.example is not None:
+            self.example += [("observation", o.t, o.x, o.y, "") for o in step.observations]
+        if step.missed and phase in (Phase.OBSERVING, Phase.THINKING):
+            self.missed_watching += step.missed  # the arm is still parked: a miss here is perception's own
+        c = self.plan.chosen if self.plan is not None else None
+        if c is not None and self.actual_at_intercept is None and step.t >= c.t:
+            self.actual_at_intercept = self.world.object_state().position[:2].copy()
+        if step.t > self.spec.sim.max_sim_s:
+            raise Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
+        if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING):
+            self._check_collisions(phase)
+
+    def _check_collisions(self, phase: Phase) -> None:
+        w = self.world
+        for body, what in ((w.carrier.body, "the carrier"), (w.table, "the table")):
+            link = w.arm_touches(body)
+            if link:
+                raise Stop(Failure.COLLISION, f"{link} touched {what} at t = {w.t:.3f} s")
+        link = w.arm_touches(w.object) if phase in (Phase.MOVING, Phase.DESCENDING) else ""
+        if link:
+            raise Stop(Failure.COLLISION, f"{link} hit the object while {phase.value} at t = {w.t:.3f} s")
+
+    # -- decisions --------------------------------------------------------------------------------------------
+
+    def on_decision(self, decision) -> None:
+        from dgrasp.sim import moves
+
+        if isinstance(decision, Committed):
+            self._committed(decision)
+        elif isinstance(decision, Closed):
+            self._closed(decision)
+        elif isinstance(decision, Settled) and not moves.object_in_hand(self.world, self.spec):
+            raise Stop(Failure.MISSED, "the object was not between the fingers when they closed")
+        elif isinstance(decision, Lifted):
+            self.t_lifted = decision.t
+
+    def _committed(self, decision: Committed) -> None:
+        """Prediction error against horizon (vs the carrier's path) and, for an example, the decision's geometry."""
+        plan = self.plan = decision.plan
+        c = plan.chosen
+        self.predicted_at_intercept = np.asarray(decision.predict(np.array([c.t])))[0]
+        ahead = plan.now + np.array(HORIZONS)
+        predicted = np.asarray(decision.predict(ahead))
+        truth = self.world.path.position(ahead)
+        for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
+            self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
+        if self.example is None:
+            return
+        ts = np.arange(plan.now, plan.now + 3.0, 0.02)
+        self.example += [("prediction", t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
+        self.example += [("candidate", k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates]
+        self.example.append(("chosen", c.t, c.xy[0], c.xy[1], True))
+
+    def _closed(self, decision: Closed) -> None:
+        """Where the object is, relative to the grasp point, when the fingers reach its width (m): along the path
+        (positive: past the point) and across it."""
+        pos = self.world.object_state().position[:2] - np.asarray(decision.point)
+        along = np.array([np.cos(decision.heading), np.sin(decision.heading)])
+        self.close_offset = float(pos @ along)
+        self.lateral_error = float(abs(pos[0] * -along[1] + pos[1] * along[0]))
+        if self.example is not None:
+            obj = self.world.object_state().position
+            hand, _ = self.world.arm.ee_pose()
+            self.example.append(("object", self.world.t, float(obj[0]), float(obj[1]), ""))
+            self.example.append(("gripper", self.world.t, float(hand[0]), float(hand[1]), ""))
+
+    # -- the end ----------------------------------------------------------------------------------------------
+
+    def fail(self, reason: Failure, detail: str) -> None:
+        if not self.failure:
+            self.failure, self.detail = Failure(reason).value, detail
+            self.success = False
+
+    def judge(self, outcome) -> None:
+        """The controller finished: a failure it names, or a success claim checked against the truth."""
+        from dgrasp.sim import moves
+
+        if outcome.failure is not None:
+            self.fail(outcome.failure, outcome.detail)
+        elif not moves.held(self.world, self.spec):
+            self.fail(Failure.DROPPED, "the object slipped out during the lift")
+        elif math.isnan(self.t_lifted):
+            self.fail(Failure.ERROR, "the controller claimed success without a lift")
+        else:
+            self.success, self.grasp_time = True, self.t_lifted
+
+    def result(self, controller, t_end: float, wall: float) -> TrialResult:
+        spec, env = self.spec, self.env
+        pred_error = NAN
+        if self.predicted_at_intercept is not None and self.actual_at_intercept is not None:
+            pred_error = float(np.linalg.norm(self.predicted_at_intercept - self.actual_at_intercept))
+        ledger = env.ledger
+        return TrialResult(
+            **{
+                "trial": env.trial,
+                "seed": spec.seed,
+                "path": spec.path.type,
+                "speed": spec.path.speed,
+                "success": bool(self.success),
+                "failure_reason": self.failure,
+                "grasp_time": float(self.grasp_time),
+                "pred_error": pred_error,
+                "compute_charged_s": ledger.charged_s,
+                "ik_solves": ledger.solves,
+                "compute_wall_s": ledger.wall_s,
+                "close_offset": float(self.close_offset),
+                "lateral_error": float(self.lateral_error),
+                "start_offset": env.start_offset,
+                **controller.metrics(),
+                **env.observer.stats(),
+                "frames_missed_watching": self.missed_watching,
+                "sim_s": float(t_end),
+                "wall_s": wall,
+                "detail": self.detail,
+                "example": self.example,
+                **self.horizon_errors,
+            }
+        )

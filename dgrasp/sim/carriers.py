@@ -1,0 +1,106 @@
+"""Carriers move the object by contact only, one class per path type, chosen through CARRIERS.
+
+A linear belt is a static box held at its home pose whose base velocity is the belt's surface velocity; a circle
+is a static turntable that really rotates; a sinusoid is a static carrier plate moved along the path with its
+velocity set, so friction carries the object. Nothing writes the object's pose or velocity.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import pybullet as pb
+from pybullet_utils.bullet_client import BulletClient
+
+from dgrasp import paths
+
+PLATE_MARGIN = 0.05  # carrier plate half-size beyond the object's half-size (m)
+TURNTABLE_MARGIN = 0.08  # turntable radius beyond the circle radius (m)
+
+
+class Carrier(ABC):
+    """Moves the object by contact. `update(t)` sets the carrier for the step that starts at trial time t."""
+
+    body: int
+
+    @abstractmethod
+    def update(self, t: float) -> None:
+        """Pose and velocity of the carrier for the step starting at trial time t (s)."""
+
+
+class LinearBelt(Carrier):
+    """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0)."""
+
+    def __init__(self, client: BulletClient, path: paths.LinearPath, spec, dt: float):
+        self.client, self.path = client, path
+        (y0, y1), h = spec.scene.table_y, spec.scene.belt_height
+        self.home = [path.x, (y0 + y1) / 2, h / 2]
+        half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
+        self.body = box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
+        client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def update(self, t: float) -> None:
+        vy = self.path.direction * float(self.path.speed(t))
+        self.client.resetBasePositionAndOrientation(self.body, self.home, (0, 0, 0, 1))
+        self.client.resetBaseVelocity(self.body, [0.0, vy, 0.0], [0.0, 0.0, 0.0])
+
+
+class CarrierPlate(Carrier):
+    """A static plate moved along the path each step, turned to the path's heading, with its linear and angular
+    velocity set to the path's: friction carries the object, whose faces stay aligned with its motion."""
+
+    def __init__(self, client: BulletClient, path: paths.Path, spec, dt: float):
+        self.client, self.path, self.dt = client, path, dt
+        self.z = spec.scene.belt_height / 2
+        half = spec.object.size / 2 + PLATE_MARGIN
+        start_time = path.profile.start_time
+        x, y = path.position(start_time)
+        self.heading0 = float(path.heading(start_time))
+        self.body = box(client, [half, half, self.z], [x, y, self.z], mass=0.0, color=(0.2, 0.3, 0.6, 1))
+        client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def update(self, t: float) -> None:
+        x, y = self.path.position(t)
+        vx, vy = self.path.velocity(t)
+        h0, h1 = self.path.heading(t), self.path.heading(t + self.dt)
+        turn = math.remainder(float(h1 - h0), 2 * math.pi) / self.dt
+        quat = self.client.getQuaternionFromEuler([0.0, 0.0, float(h0) - self.heading0])
+        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], quat)
+        self.client.resetBaseVelocity(self.body, [float(vx), float(vy), 0.0], [0.0, 0.0, turn])
+
+
+class Turntable(Carrier):
+    """A static disc about the circle's centre, turned each step to the path's angle with its angular velocity set."""
+
+    def __init__(self, client: BulletClient, path: paths.CircularPath, spec, dt: float):
+        self.client, self.path = client, path
+        h = spec.scene.belt_height
+        self.center = [float(path.center[0]), float(path.center[1]), h / 2]
+        radius = path.radius + TURNTABLE_MARGIN
+        shape = client.createCollisionShape(pb.GEOM_CYLINDER, radius=radius, height=h)
+        visual = client.createVisualShape(pb.GEOM_CYLINDER, radius=radius, length=h, rgbaColor=(0.25, 0.25, 0.3, 1))
+        self.body = client.createMultiBody(0.0, shape, visual, self.center)
+        client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def update(self, t: float) -> None:
+        turned = self.path.direction * (float(self.path.arc(t)) - self.path.offset) / self.path.radius
+        omega = self.path.direction * float(self.path.speed(t)) / self.path.radius
+        quat = self.client.getQuaternionFromEuler([0.0, 0.0, turned])
+        self.client.resetBasePositionAndOrientation(self.body, self.center, quat)
+        self.client.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, omega])
+
+
+CARRIERS: dict[str, type[Carrier]] = {"linear": LinearBelt, "circular": Turntable, "sinusoidal": CarrierPlate}
+
+
+def make_carrier(client: BulletClient, path: paths.Path, spec, dt: float) -> Carrier:
+    """The carrier of the spec's path type (a new path type is one class here and one line in CARRIERS)."""
+    return CARRIERS[spec.path.type](client, path, spec, dt)
+
+
+def box(client: BulletClient, half, position, mass: float, color) -> int:
+    """A box body (half-extents and position in m)."""
+    shape = client.createCollisionShape(pb.GEOM_BOX, halfExtents=list(half))
+    visual = client.createVisualShape(pb.GEOM_BOX, halfExtents=list(half), rgbaColor=list(color))
+    return client.createMultiBody(mass, shape, visual, list(position))

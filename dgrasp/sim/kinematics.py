@@ -1,0 +1,90 @@
+"""The robot's own kinematics for a trial: IK on a kinematic client, moves planned from its answers, the pre-grasp
+pose and the t_pose table, with every solve charged to the trial's compute ledger (the `Robot` of a controller).
+
+`ArmResources` are built once per process and setting (the IK solver and a planning arm in kinematic clients of
+their own, so planning never touches a trial's world); `Kinematics` binds them to one trial's ledger.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from dgrasp.compute import Budget, ComputeLedger, ComputeModel
+from dgrasp.intercept import Reach
+from dgrasp.motion import PREGRASP_YAW, MovePlan, grasp_height, grasp_solves
+from dgrasp.sim import moves
+from dgrasp.sim.arm import Arm, new_client
+from dgrasp.sim.ik import ChargedIK
+from dgrasp.sim.robots import robot_model
+from dgrasp.sim.tracik import make_ik_solver
+from dgrasp.timing import TPoseTable
+
+
+class ArmResources:
+    """Per process and setting: the IK solver, a planning arm (joint limits, trajectories), the pre-grasp joints."""
+
+    def __init__(self, spec):
+        self.spec = spec
+        self.model = robot_model(spec.robot, spec.arm.torso_height)
+        self.ik = make_ik_solver(spec.planner.ik_solver, self.model, tol=spec.arm.ik_tol)
+        self._client = new_client()
+        self.planning_arm = Arm(
+            self._client,
+            self.model,
+            spec.arm.velocity_scale,
+            spec.arm.acceleration_scale,
+            visual=False,
+            collision=False,
+        )
+        self.q_pregrasp = pregrasp_joints(self.ik, spec, self.model)
+        self.z_grasp = grasp_height(spec)
+
+    def compute_model(self) -> ComputeModel:
+        p = self.spec.planner
+        return ComputeModel(p.compute_time, p.plan_call_s, p.ik_call_s, grasp_solves(self.spec.arm.hover, self.z_grasp))
+
+
+def pregrasp_joints(ik, spec, model) -> np.ndarray:
+    """The arm joints of the pre-grasp pose: the grasp frame `arm.hover` above `arm.pregrasp`, pointing down."""
+    px, py = spec.arm.pregrasp
+    pre = ik.solve((px, py, spec.arm.hover), PREGRASP_YAW, np.asarray(model.ready))
+    if not pre.success:
+        raise RuntimeError(f"the pre-grasp pose ({px}, {py}, {spec.arm.hover}) is unreachable for {spec.robot}")
+    return pre.q
+
+
+class Kinematics:
+    """One trial's view of the robot's kinematics: every IK solve goes through the trial's ledger.
+
+    `joint_positions` is the robot's proprioception (the measured joints of the simulated arm), given by the
+    environment.
+    """
+
+    def __init__(
+        self, res: ArmResources, table: TPoseTable, ledger: ComputeLedger, joint_positions: Callable[[], np.ndarray]
+    ):
+        self.res, self.t_pose, self.ledger, self.joint_positions = res, table, ledger, joint_positions
+        self.q_pregrasp = res.q_pregrasp
+        self.z_grasp = res.z_grasp
+        self.finger_footprint = res.model.finger_footprint
+        self.spec = res.spec
+        self._ik = ChargedIK(res.ik, ledger)
+
+    def reach(self, xy: np.ndarray, yaw: float) -> Reach:
+        """Plan the t_pose motion to (x, y) for one candidate, charged, within planner.ik_timeout."""
+        spec, ledger = self.spec, self.ledger
+        before = ledger.charged_s
+        ik = ChargedIK(self.res.ik, ledger, Budget(ledger, spec.planner.ik_timeout))
+        plan = moves.plan_grasp(self.res.planning_arm, ik, self.q_pregrasp, xy, yaw, spec.arm.hover, self.z_grasp)
+        duration = plan.duration if plan.ok else float("nan")
+        return Reach(plan.ok, duration, plan.reason, plan.ik_wall_s, plan, ledger.charged_s - before, plan.ik_calls)
+
+    def plan_transfer(self, q_start, xyz, yaw: float, both_yaws: bool = True) -> MovePlan:
+        """A straight joint-space move to the grasp frame at xyz (m) pointing down at yaw (rad); charged."""
+        return moves.plan_transfer(self.res.planning_arm, self._ik, q_start, xyz, yaw, both_yaws=both_yaws)
+
+    def plan_vertical(self, q_start, xy, z_from: float, z_to: float, yaw: float) -> MovePlan:
+        """A Cartesian-straight vertical move above (x, y) from z_from to z_to (m); charged."""
+        return moves.plan_vertical(self.res.planning_arm, self._ik, q_start, xy, z_from, z_to, yaw)
