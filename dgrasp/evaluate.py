@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 import os
 import shlex
 import time
@@ -22,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from dgrasp import runner
+from dgrasp.catalog.stats import wilson_interval
 from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text
 from dgrasp.spec import ExperimentSpec, SpecError, check_optional_extras, parse_yaml, with_overrides
 
@@ -196,17 +196,6 @@ def examples_frame(records: list[dict], points: Sequence[GridPoint]) -> pd.DataF
     ]
     frame = pd.DataFrame(rows, columns=EXAMPLE_COLUMNS)
     return frame.sort_values(["point", "trial"], kind="stable").reset_index(drop=True)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default)."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z**2 / n
-    centre = (p + z**2 / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def summary_frame(trials: pd.DataFrame, points: Sequence[GridPoint]) -> pd.DataFrame:

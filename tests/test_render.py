@@ -83,7 +83,7 @@ def test_summary_names_the_file_and_the_frames(rendered):
 
 
 def test_an_mp4_without_the_video_extra_is_a_clear_error(spec, tmp_path, monkeypatch):
-    monkeypatch.setattr(render, "have_ffmpeg", lambda: False)  # as on a machine without the extra
+    monkeypatch.setattr(render.sinks, "have_ffmpeg", lambda: False)  # as on a machine without the extra
     out = tmp_path / "trial.mp4"
     with pytest.raises(ValueError, match=re.escape('an .mp4 needs the optional extra: pip install -e ".[video]"')):
         render.check_output(out)

@@ -66,7 +66,7 @@ def test_multi_point_moves_keep_velocity_and_acceleration_limits_everywhere(seed
     _, qd = traj.sample(t)
     qdd = np.gradient(qd, t, axis=0)
     assert np.abs(qd).max(axis=0).max() <= 1.0 * V.max() and np.all(np.abs(qd) <= V * (1 + 1e-9))
-    assert np.all(np.abs(qdd[2:-2]) <= A * 1.02), (np.abs(qdd).max(axis=0) / A)
+    assert np.all(np.abs(qdd[2:-2]) <= A * 1.02), np.abs(qdd).max(axis=0) / A
 
 
 def test_a_straight_pair_is_unchanged_by_the_curve():

@@ -1,4 +1,11 @@
-"""Estimation of the angular frequency ω of the hybrid model from observations (pure numpy)."""
+"""Estimation of the angular frequency ω of the hybrid model from observations (pure numpy).
+
+ω is only identifiable once the data cover enough of a period: over a short arc a sinusoid is nearly a polynomial in
+time, so for small ω·(t[-1] − t[0]) noise dominates the estimate. The RSS of the whole grid is computed at once by
+projecting out the polynomials (one QR) and solving the remaining 2 × 2 (2k × 2k for k ``"both"`` columns) systems,
+so a call costs O(n_grid · N) operations (twice that for ``"circle"``), plus about 40 single-ω evaluations for the
+refinement.
+"""
 
 from __future__ import annotations
 
@@ -47,8 +54,8 @@ def estimate_omega(
     degree : int or sequence of int
         Polynomial degree of every column, or one per column.
     omega_min, omega_max : float
-        Search range of |ω| (rad/s), 0 < omega_min < omega_max. The grid must resolve the RSS
-        minima, which are about π / (t[-1] − t[0]) apart.
+        Search range of |ω| (rad/s), 0 < omega_min < omega_max; the grid must resolve the RSS minima, about
+        π / (t[-1] − t[0]) apart.
     n_grid : int
         Number of grid points (per sign), >= 3.
     min_gain : float
@@ -60,15 +67,6 @@ def estimate_omega(
     -------
     float
         ω (rad/s), or 0.0 if the data are not measurably periodic.
-
-    Notes
-    -----
-    ω is only identifiable once the data cover enough of a period: over a short arc a sinusoid is
-    nearly a polynomial in time, so for small ω·(t[-1] − t[0]) noise dominates the estimate.
-    The RSS of the whole grid is computed at once by projecting out the polynomials (one QR) and
-    solving the remaining 2 × 2 (2k × 2k for k ``"both"`` columns) systems, so a call costs
-    O(n_grid · N) operations (twice that for ``"circle"``), plus about 40 single-ω evaluations
-    for the refinement.
     """
     oscillation = check_oscillation(oscillation)
     omega_min = check_real("omega_min", omega_min, lambda v: v > 0, "a finite number > 0")
@@ -77,8 +75,17 @@ def estimate_omega(
     min_gain = check_real("min_gain", min_gain, lambda v: 0 <= v < 1, "in [0, 1)")
     t, y, degrees = _observations(t, y, degree, oscillation)
     rss = _TrigResidual(t, y, degrees, oscillation)
+    omega, best = _search(rss, omega_min, omega_max, n_grid, both_signs=oscillation == "circle")
+    if rss.poly_rss - best <= min_gain * rss.poly_rss + rss.floor:
+        return 0.0
+    return omega
+
+
+def _search(rss, omega_min: float, omega_max: float, n_grid: int, both_signs: bool) -> tuple[float, float]:
+    """The ω (signed when `both_signs`) of least RSS on a geometric grid, refined between its neighbours; and the
+    RSS there."""
     grid = np.geomspace(omega_min, omega_max, n_grid)
-    if oscillation == "circle":
+    if both_signs:
         grid = np.concatenate([grid, -grid])  # clockwise too
     costs = rss(grid)
     i = int(np.argmin(costs))
@@ -87,9 +94,7 @@ def estimate_omega(
     lo, hi = mags[max(j - 1, 0)], mags[min(j + 1, n_grid - 1)]
     refined = _golden_section(lambda m: float(rss([sign * m])[0]), lo, hi)
     magnitude, best = min([(mags[j], costs[i]), *refined], key=lambda c: c[1])
-    if rss.poly_rss - best <= min_gain * rss.poly_rss + rss.floor:
-        return 0.0
-    return float(sign * magnitude)
+    return float(sign * magnitude), float(best)
 
 
 def _observations(t, y, degree, oscillation: str) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:

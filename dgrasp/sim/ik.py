@@ -71,11 +71,12 @@ class IKSolver:
         """
         start = time.perf_counter()
         self.calls += 1
+        seed = np.asarray(seed, dtype=float)
         yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
-        tries = [self._solve_one(position, y, seed, max_iterations, start, timeout) for y in yaws]
+        tries = [self._solve_one(position, y, seed, max_iterations, start, timeout, len(yaws)) for y in yaws]
         return best_answer(tries, seed, time.perf_counter() - start)
 
-    def _solve_one(self, position, yaw, seed, max_iterations, start, timeout) -> IKResult:
+    def _solve_one(self, position, yaw, seed, max_iterations, start, timeout, tries) -> IKResult:
         target = np.asarray(position, dtype=float).tolist()
         quat = down_quaternion(yaw)
         rest = self.rest.copy()

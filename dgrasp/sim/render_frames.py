@@ -1,6 +1,6 @@
 """Frames for pictures and animations: a World's client rendered by TinyRenderer from a camera preset.
 
-This is the only part of rendering that touches PyBullet; dgrasp/render.py draws the overlays and writes the files.
+This is the only part of rendering that touches PyBullet; dgrasp/render/ draws the overlays and writes the files.
 Rendering reads the scene and never changes it (getCameraImage does not step or move anything).
 """
 

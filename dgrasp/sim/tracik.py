@@ -10,13 +10,11 @@ answer; which one wins depends on thread timing, so unlike PyBullet's IK it is n
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from dgrasp.motion import IKResult
 from dgrasp.sim import console_to_log
-from dgrasp.sim.ik import IKSolver, best_answer, quaternion_angle
+from dgrasp.sim.ik import IKSolver, quaternion_angle
 from dgrasp.sim.robots import RobotModel, down_quaternion
 
 MISSING = 'planner.ik_solver: trac_ik needs the optional extra: pip install -e ".[tracik]"'
@@ -110,26 +108,9 @@ class TracIKSolver(IKSolver):
         self._solvers.clear()
         super().close()
 
-    def solve(
-        self,
-        position,
-        yaw: float,
-        seed: np.ndarray,
-        max_iterations: int = 20,
-        timeout: float | None = None,
-        both_yaws: bool = True,
-    ) -> IKResult:
-        """Arm joints that put the grasp frame at `position` (m) pointing down with its x axis at `yaw` (rad); as
-        IKSolver.solve. Of yaw and yaw + π, the successful answer nearer `seed` is kept."""
-        start = time.perf_counter()
-        self.calls += 1
-        seed = np.asarray(seed, dtype=float)
-        yaws = (yaw, yaw + np.pi) if both_yaws else (yaw,)
-        budget = (DEFAULT_TIMEOUT if timeout is None else float(timeout)) / len(yaws)
-        tries = [self._solve_one(position, y, seed, budget) for y in yaws]
-        return best_answer(tries, seed, time.perf_counter() - start)
-
-    def _solve_one(self, position, yaw, seed, budget) -> IKResult:
+    def _solve_one(self, position, yaw, seed, max_iterations, start, timeout, tries) -> IKResult:
+        """One yaw's TRAC-IK call, with an equal share of `timeout` (TRAC-IK's own default when None)."""
+        budget = (DEFAULT_TIMEOUT if timeout is None else float(timeout)) / tries
         target = np.asarray(position, dtype=float)
         quat = down_quaternion(yaw)
         x, y, z = (target - self.base).tolist()
