@@ -24,6 +24,8 @@ class ComputeModel:
     plan_call_s: float
     ik_call_s: float
     solves_per_candidate: int = 1
+    jacobian_call_s: float = 0.0
+    otg_call_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -38,6 +40,10 @@ class ComputeModel:
     def pass_cost(self, wall_s: float) -> float:
         """Sim time charged for one planning pass that took `wall_s` (s) outside its IK solves."""
         return self.plan_call_s if self.mode == "model" else float(wall_s)
+
+    def cost(self, fixed_s: float, wall_s: float) -> float:
+        """Sim time charged for a call whose model cost is `fixed_s` and which took `wall_s` (s)."""
+        return fixed_s if self.mode == "model" else float(wall_s)
 
     def expected(self, candidates: int) -> float:
         """The modelled charge of a pass that tries `candidates` candidates (s): the planner's pre-filter."""
@@ -54,6 +60,10 @@ class ComputeLedger:
         self.model = model
         self.solves = 0
         self.passes = 0
+        self.jacobians = 0
+        self.otgs = 0
+        self.servo_steps = 0
+        self.servo_s = 0.0  # charged to the arm's own control loop, not the planning thread
         self.timeouts = 0
         self.charged_s = 0.0
         self.solve_wall_s = 0.0
@@ -71,6 +81,29 @@ class ComputeLedger:
         """Charge one planning pass (fit + timeline, without its IK); returns its cost (s)."""
         cost = self.model.pass_cost(wall_s)
         self.passes += 1
+        self.pass_wall_s += wall_s
+        self.charged_s += cost
+        return cost
+
+    def charge_jacobian(self, wall_s: float) -> float:
+        """Charge one Jacobian evaluation (a servo's differential kinematics); returns its cost (s)."""
+        return self._charge("jacobians", self.model.jacobian_call_s, wall_s)
+
+    def charge_otg(self, wall_s: float) -> float:
+        """Charge one online trajectory generation (ruckig); returns its cost (s)."""
+        return self._charge("otgs", self.model.otg_call_s, wall_s)
+
+    def charge_servo(self, wall_s: float) -> float:
+        """Charge one step of the Cartesian velocity layer (a Jacobian and forward kinematics). It runs in the
+        arm's control loop within the physics step, so it is accounted apart and keeps no thread busy."""
+        cost = self.model.cost(2 * self.model.jacobian_call_s, wall_s)
+        self.servo_steps += 1
+        self.servo_s += cost
+        return cost
+
+    def _charge(self, counter: str, fixed_s: float, wall_s: float) -> float:
+        cost = self.model.cost(fixed_s, wall_s)
+        setattr(self, counter, getattr(self, counter) + 1)
         self.pass_wall_s += wall_s
         self.charged_s += cost
         return cost

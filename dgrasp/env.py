@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from dgrasp.compute import ComputeLedger
-from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult, Think
+from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult, Think
 from dgrasp.observe import make_observer
 from dgrasp.spec import ExperimentSpec, sections_json
 
@@ -107,6 +107,8 @@ class Env:
         if isinstance(command, FollowTrajectory):
             start = self.world.t if command.start is None else command.start
             arm.follow(command.motion, self.busy_until if start < self.busy_until - EPS else start)
+        elif isinstance(command, GraspVelocity):
+            self._velocity(command)
         elif isinstance(command, SetGripper):
             arm.set_gripper(command.opening, command.speed, command.force)
         elif isinstance(command, Perceive):
@@ -116,6 +118,16 @@ class Env:
             self._account()
         else:
             raise TypeError(f"unknown command {command!r}")
+
+    def _velocity(self, command: GraspVelocity) -> None:
+        """Drive the arm by grasp-frame velocity from its commanded state now (continuing any trajectory smoothly)."""
+        from dgrasp.sim.servo import VelocityServo
+
+        arm = self.world.arm
+        if arm.servo is None:
+            q, qd = arm.commanded(self.world.t)
+            arm.drive(VelocityServo(self.res.ik, self.robot.limits, self.ledger, q, qd, self.world.dt))
+        arm.servo.set(command.linear, command.yaw_rate)
 
     def proprioception(self) -> dict:
         """The robot's own state: arm joints (rad) and velocities (rad/s), finger opening (m)."""

@@ -33,10 +33,11 @@ class SetGripper:
 
 @dataclass(frozen=True)
 class GraspVelocity:
-    """Move the grasp frame at linear velocity (m/s, table frame) and yaw rate (rad/s); the robot's resolved-rate
-    layer turns it into joint targets within the joint limits."""
+    """Move the grasp frame at `linear` velocity (m/s, table frame) and `yaw_rate` (rad/s) until the next command;
+    the arm's Cartesian velocity layer (dgrasp.sim.servo) turns it into joint targets every physics step, within
+    the joint limits, keeping the gripper pointing down."""
 
-    linear: np.ndarray
+    linear: tuple[float, float, float]
     yaw_rate: float = 0.0
 
 

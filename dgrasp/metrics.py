@@ -50,6 +50,9 @@ class TrialResult:
     close_offset: float = NAN
     lateral_error: float = NAN
     corrections: int = 0
+    replans: int = 0
+    peak_qd_ratio: float = NAN
+    peak_qdd_ratio: float = NAN
     start_offset: float = NAN
     omega: float = NAN
     frames: int = 0
@@ -96,13 +99,16 @@ class Recorder:
         self.example: list | None = [] if example else None
         self.failure, self.detail = "", ""
         self.success, self.grasp_time = False, NAN
-        self.plan = None
+        self.committed = None
         self.predicted_at_intercept = None
         self.actual_at_intercept = None
         self.horizon_errors: dict[str, float] = {}
         self.close_offset = self.lateral_error = NAN
         self.missed_watching = 0
         self.t_lifted = NAN
+        self.v_limit, self.a_limit = env.robot.datasheet_v, env.robot.datasheet_a
+        self.qd_prev = None
+        self.peak_qd = self.peak_qdd = 0.0
 
     # -- after each step --------------------------------------------------------------------------------------
 
@@ -112,13 +118,23 @@ class Recorder:
             self.example += [("observation", o.t, o.x, o.y, "") for o in step.observations]
         if step.missed and phase in (Phase.OBSERVING, Phase.THINKING):
             self.missed_watching += step.missed  # the arm is still parked: a miss here is perception's own
-        c = self.plan.chosen if self.plan is not None else None
+        c = self.committed
         if c is not None and self.actual_at_intercept is None and step.t >= c.t:
             self.actual_at_intercept = self.world.object_state().position[:2].copy()
+        self._joint_peaks()
         if step.t > self.spec.sim.max_sim_s:
             raise Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
-        if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING):
+        if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING, Phase.TRACKING):
             self._check_collisions(phase)
+
+    def _joint_peaks(self) -> None:
+        """The arm's measured joint velocity and acceleration (by differences over a step) against the datasheet."""
+        qd = self.world.arm.qd()
+        self.peak_qd = max(self.peak_qd, float(np.max(np.abs(qd) / self.v_limit)))
+        if self.qd_prev is not None:
+            qdd = (qd - self.qd_prev) / self.world.dt
+            self.peak_qdd = max(self.peak_qdd, float(np.max(np.abs(qdd) / self.a_limit)))
+        self.qd_prev = qd
 
     def _check_collisions(self, phase: Phase) -> None:
         w = self.world
@@ -126,7 +142,7 @@ class Recorder:
             link = w.arm_touches(body)
             if link:
                 raise Stop(Failure.COLLISION, f"{link} touched {what} at t = {w.t:.3f} s")
-        link = w.arm_touches(w.object) if phase in (Phase.MOVING, Phase.DESCENDING) else ""
+        link = w.arm_touches(w.object) if phase in (Phase.MOVING, Phase.DESCENDING, Phase.TRACKING) else ""
         if link:
             raise Stop(Failure.COLLISION, f"{link} hit the object while {phase.value} at t = {w.t:.3f} s")
 
@@ -146,20 +162,19 @@ class Recorder:
 
     def _committed(self, decision: Committed) -> None:
         """Prediction error against horizon (vs the carrier's path) and, for an example, the decision's geometry."""
-        plan = self.plan = decision.plan
-        c = plan.chosen
-        self.predicted_at_intercept = np.asarray(decision.predict(np.array([c.t])))[0]
-        ahead = plan.now + np.array(HORIZONS)
+        self.committed = decision
+        self.predicted_at_intercept = np.asarray(decision.predict(np.array([decision.t])))[0]
+        ahead = decision.now + np.array(HORIZONS)
         predicted = np.asarray(decision.predict(ahead))
         truth = self.world.path.position(ahead)
         for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
             self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
         if self.example is None:
             return
-        ts = np.arange(plan.now, plan.now + 3.0, 0.02)
+        ts = np.arange(decision.now, decision.now + 3.0, 0.02)
         self.example += [("prediction", t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
-        self.example += [("candidate", k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates]
-        self.example.append(("chosen", c.t, c.xy[0], c.xy[1], True))
+        self.example += [("candidate", t, x, y, feasible) for t, x, y, feasible in decision.candidates]
+        self.example.append(("chosen", decision.t, decision.xy[0], decision.xy[1], True))
 
     def _closed(self, decision: Closed) -> None:
         """Where the object is, relative to the grasp point, when the fingers reach its width (m): along the path
@@ -214,6 +229,8 @@ class Recorder:
                 "ik_solves": ledger.solves,
                 "compute_wall_s": ledger.wall_s,
                 "close_offset": float(self.close_offset),
+                "peak_qd_ratio": self.peak_qd,
+                "peak_qdd_ratio": self.peak_qdd,
                 "lateral_error": float(self.lateral_error),
                 "start_offset": env.start_offset,
                 **controller.metrics(),

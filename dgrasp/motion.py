@@ -111,3 +111,26 @@ def grasp_solves(hover: float, z_grasp: float) -> int:
 def grasp_height(spec) -> float:
     """Grasp-frame height at which the finger pads are centred on the cube (m above the table)."""
     return spec.scene.belt_height + spec.object.size / 2
+
+
+def down_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """Orientation (x, y, z, w) of a grasp frame pointing straight down with its x axis at `yaw` (rad)."""
+    # R = Rz(yaw)·Rx(π): z axis -> −z, x axis -> (cos yaw, sin yaw, 0)
+    c, s = np.cos(yaw / 2), np.sin(yaw / 2)
+    return (float(c), float(s), 0.0, 0.0)
+
+
+def rotation_error(current, desired) -> np.ndarray:
+    """The rotation (rad, axis × angle, table frame) that takes orientation `current` to `desired` (quaternions
+    x, y, z, w): e = 2·sign(w)·vec(desired ⊗ current⁻¹)."""
+    x1, y1, z1, w1 = (float(v) for v in desired)
+    x0, y0, z0, w0 = -float(current[0]), -float(current[1]), -float(current[2]), float(current[3])  # inverse
+    w = w1 * w0 - x1 * x0 - y1 * y0 - z1 * z0
+    vec = np.array(
+        [
+            w1 * x0 + x1 * w0 + y1 * z0 - z1 * y0,
+            w1 * y0 - x1 * z0 + y1 * w0 + z1 * x0,
+            w1 * z0 + x1 * y0 - y1 * x0 + z1 * w0,
+        ]
+    )
+    return 2.0 * (1.0 if w >= 0 else -1.0) * vec

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 from dgrasp.controllers.base import Controller
 from dgrasp.controllers.intercept import InterceptController
+from dgrasp.controllers.track import TrackController
 
-CONTROLLERS: dict[str, type[Controller]] = {"intercept": InterceptController}
+CONTROLLERS: dict[str, type[Controller]] = {"intercept": InterceptController, "track": TrackController}
 
 
 def make_controller(spec) -> Controller:

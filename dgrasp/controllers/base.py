@@ -61,11 +61,15 @@ class Robot(Protocol):
 
 @dataclass(frozen=True)
 class Committed:
-    """The controller commits to an intercept: the plan and its chosen candidate. `predict` is the prediction at
-    this instant (valid only while the recorder handles this record)."""
+    """The controller commits to meeting the object at trial time `t` (s) at (x, y) (m), decided at `now` (s).
+    `predict` is the prediction at this instant (valid only while the recorder handles this record); `candidates`
+    are the points it weighed, as (t, x, y, feasible)."""
 
-    plan: Any
+    now: float
+    t: float
+    xy: tuple[float, float]
     predict: Callable[[np.ndarray], np.ndarray]
+    candidates: tuple[tuple[float, float, float, bool], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -155,7 +155,9 @@ class InterceptController(Controller):
 
     def _commit(self, plan: InterceptPlan, t: float, out: list) -> None:
         self.plan = plan
-        self.report(Committed(plan, self.predictor.predict))
+        c = plan.chosen
+        candidates = tuple((k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates)
+        self.report(Committed(plan.now, c.t, c.xy, self.predictor.predict, candidates))
         self.phase = Phase.MOVING
         self._follow(plan.payload.transfer.motion, t, out)
 

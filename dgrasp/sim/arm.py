@@ -81,6 +81,7 @@ class Arm:
         self.a_max = np.asarray(model.a_max) * accel_scale
         self.motion: Trapezoid | None = None
         self.motion_start = 0.0
+        self.servo = None  # a Cartesian velocity layer (dgrasp.sim.servo) that drives the arm instead of a motion
         self._holding = False  # the hold targets have been sent and nothing has changed since
         self.hold_q = np.asarray(model.ready, dtype=float)
         self.finger_target = model.finger_travel
@@ -132,13 +133,31 @@ class Arm:
         return Trapezoid.plan(waypoints, self.v_max, self.a_max)
 
     def follow(self, motion: Trapezoid, t_start: float) -> None:
-        """Execute `motion`, starting at sim time t_start (s); targets are streamed by command(t)."""
-        self.motion, self.motion_start = motion, t_start
+        """Execute `motion`, starting at sim time t_start (s); targets are streamed by command(t). A motion that is
+        `open_ended` goes on after its duration (a tracking trajectory keeps its final velocity until replaced)."""
+        self.motion, self.motion_start, self.servo = motion, t_start, None
         self.hold_q = motion.q1.copy()
         self._holding = False
 
+    def drive(self, servo) -> None:
+        """Let a Cartesian velocity layer stream the targets from now on (until the next `follow`)."""
+        self.servo, self.motion = servo, None
+        self._holding = False
+
+    def commanded(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The joint positions and velocities the arm is commanded at sim time t (s)."""
+        if self.servo is not None:
+            return self.servo.q.copy(), self.servo.qd.copy()
+        if self.motion is not None:
+            return self.motion.sample(t - self.motion_start)
+        return self.hold_q.copy(), np.zeros(len(self.arm))
+
     def moving(self, t: float) -> bool:
-        return self.motion is not None and t < self.motion_start + self.motion.duration
+        if self.servo is not None:
+            return True
+        return self.motion is not None and (
+            getattr(self.motion, "open_ended", False) or t < self.motion_start + self.motion.duration
+        )
 
     def set_gripper(self, opening_per_finger: float, speed: float, force: float) -> None:
         """Drive each finger to `opening_per_finger` (m) at `speed` (m/s per finger) with `force` (N)."""
@@ -148,9 +167,11 @@ class Arm:
 
     def command(self, t: float) -> None:
         """Send this step's targets: the trajectory sample at t (s) or the hold pose, and the finger target."""
-        if self.motion is not None:
+        if self.servo is not None:
+            q, qd = self.servo.step()
+        elif self.motion is not None:
             q, qd = self.motion.sample(t - self.motion_start)
-            if t >= self.motion_start + self.motion.duration:
+            if t >= self.motion_start + self.motion.duration and not getattr(self.motion, "open_ended", False):
                 self.motion = None
         elif self._holding:
             return  # PyBullet keeps motor targets: a hold already sent needs no resending every step

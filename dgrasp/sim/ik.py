@@ -38,6 +38,8 @@ class IKSolver:
         self.arm_lower = self.lower[self.arm_slots]
         self.arm_upper = self.upper[self.arm_slots]
         self.calls = 0  # solve() calls made: what the compute ledger must have charged
+        self.jacobians = 0
+        self.last_wall_s = 0.0
 
     def close(self) -> None:
         if self.client is not None:
@@ -47,6 +49,18 @@ class IKSolver:
     def set_arm(self, q: np.ndarray) -> None:
         for i, v in zip(self.arm, q, strict=True):
             self.client.resetJointState(self.body, i, float(v))
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The grasp frame's geometric Jacobian at arm joints q: (6, dof), rows linear (m/rad) then angular (1),
+        columns the arm joints, in the table frame."""
+        start = time.perf_counter()
+        self.set_arm(q)
+        full = [self.client.getJointState(self.body, j)[0] for j in self.movable]
+        zeros = [0.0] * len(self.movable)
+        lin, ang = self.client.calculateJacobian(self.body, self.ee, [0.0, 0.0, 0.0], full, zeros, zeros)
+        self.jacobians += 1
+        self.last_wall_s = time.perf_counter() - start
+        return np.vstack([np.asarray(lin), np.asarray(ang)])[:, self.arm_slots]
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Grasp-frame position (m) and quaternion (x, y, z, w) for arm joints q, in the table frame."""
@@ -160,3 +174,17 @@ class ChargedIK:
             budget.time_out()
             return timed_out_answer(seed, yaw)
         return result
+
+    def jacobian(self, q) -> np.ndarray:
+        """The grasp frame's Jacobian at q (see IKSolver.jacobian), charged as one Jacobian call."""
+        J = self.solver.jacobian(np.asarray(q, dtype=float))
+        self.ledger.charge_jacobian(self.solver.last_wall_s)
+        return J
+
+    def forward(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp frame's position (m) and quaternion at joints q by forward kinematics, charged like a Jacobian
+        call."""
+        start = time.perf_counter()
+        pose = self.solver.forward(np.asarray(q, dtype=float))
+        self.ledger.charge_jacobian(time.perf_counter() - start)
+        return pose

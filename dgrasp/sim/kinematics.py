@@ -13,7 +13,8 @@ import numpy as np
 
 from dgrasp.compute import Budget, ComputeLedger, ComputeModel
 from dgrasp.intercept import Reach
-from dgrasp.motion import PREGRASP_YAW, MovePlan, grasp_height, grasp_solves
+from dgrasp.motion import PREGRASP_YAW, IKResult, MovePlan, grasp_height, grasp_solves
+from dgrasp.otg import Limits
 from dgrasp.sim import moves
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.ik import ChargedIK
@@ -43,7 +44,20 @@ class ArmResources:
 
     def compute_model(self) -> ComputeModel:
         p = self.spec.planner
-        return ComputeModel(p.compute_time, p.plan_call_s, p.ik_call_s, grasp_solves(self.spec.arm.hover, self.z_grasp))
+        solves = grasp_solves(self.spec.arm.hover, self.z_grasp)
+        return ComputeModel(p.compute_time, p.plan_call_s, p.ik_call_s, solves, p.jacobian_call_s, p.otg_call_s)
+
+    def limits(self) -> Limits:
+        """The arm's joint limits for online trajectories: positions from the URDF, the rest from the datasheet
+        scaled by arm.velocity_scale and arm.acceleration_scale."""
+        a = self.spec.arm
+        return Limits(
+            self.ik.arm_lower.copy(),
+            self.ik.arm_upper.copy(),
+            np.asarray(self.model.v_max) * a.velocity_scale,
+            np.asarray(self.model.a_max) * a.acceleration_scale,
+            np.asarray(self.model.j_max) * a.acceleration_scale,
+        )
 
 
 def pregrasp_joints(ik, spec, model) -> np.ndarray:
@@ -71,6 +85,21 @@ class Kinematics:
         self.finger_footprint = res.model.finger_footprint
         self.spec = res.spec
         self._ik = ChargedIK(res.ik, ledger)
+        self.limits = res.limits()
+        self.datasheet_v = np.asarray(res.model.v_max, dtype=float)
+        self.datasheet_a = np.asarray(res.model.a_max, dtype=float)
+
+    def solve(self, xyz, yaw: float, seed, both_yaws: bool = False) -> IKResult:
+        """Arm joints that put the grasp frame at xyz (m) pointing down at yaw (rad), seeded at `seed`; charged."""
+        return self._ik.solve(xyz, yaw, seed, both_yaws=both_yaws)
+
+    def jacobian(self, q) -> np.ndarray:
+        """The grasp frame's Jacobian (6, dof) at joints q; charged."""
+        return self._ik.jacobian(q)
+
+    def forward(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp frame's position (m) and quaternion (x, y, z, w) at joints q; charged."""
+        return self._ik.forward(q)
 
     def reach(self, xy: np.ndarray, yaw: float) -> Reach:
         """Plan the t_pose motion to (x, y) for one candidate, charged, within planner.ik_timeout."""

@@ -7,9 +7,9 @@ import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 import pybullet_data
 
+from dgrasp.motion import down_quaternion  # noqa: F401  (re-exported: the grasp frame convention)
 from dgrasp.sim import fetch_urdf
 
 ASSETS = Path(__file__).resolve().parent / "assets"
@@ -21,7 +21,7 @@ class RobotModel:
 
     Frames: `base_xyz` is the base in the table frame (m). The grasp frame (`ee_link`) points its z axis along the
     approach and the fingers close along its y axis (see down_quaternion). Limits are the real
-    robot's: velocity (rad/s) and acceleration (rad/s²) per arm joint.
+    robot's: velocity (rad/s), acceleration (rad/s²) and jerk (rad/s³) per arm joint.
     """
 
     name: str
@@ -32,6 +32,7 @@ class RobotModel:
     ready: tuple[float, ...]
     v_max: tuple[float, ...]
     a_max: tuple[float, ...]
+    j_max: tuple[float, ...]
     arm_force: tuple[float, ...]
     finger_travel: float  # per finger, open (m)
     base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -60,6 +61,7 @@ PANDA = RobotModel(
     # Franka Emika Panda datasheet limits.
     v_max=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
     a_max=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+    j_max=(7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
     arm_force=(87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0),
     finger_travel=0.04,
     finger_footprint=(0.029, 0.034),  # measured: the finger's collision hull, 2.9 cm along, 3.4 cm thick
@@ -84,6 +86,9 @@ FETCH = RobotModel(
     v_max=tuple(j.velocity for j in fetch_urdf.ARM_JOINTS),
     # fetch_moveit_config/config/joint_limits.yaml (Fetch Robotics' MoveIt configuration) max_acceleration.
     a_max=(1.5, 1.0, 1.5, 1.5, 1.5, 2.5, 2.5),
+    # No jerk limits are published for the Fetch arm; 20 s⁻¹ times the acceleration limits (rise to full
+    # acceleration in 50 ms) keeps its online trajectories smooth.
+    j_max=tuple(20.0 * a for a in (1.5, 1.0, 1.5, 1.5, 1.5, 2.5, 2.5)),
     arm_force=tuple(j.effort for j in fetch_urdf.ARM_JOINTS),
     finger_travel=fetch_urdf.FINGER_TRAVEL,
     # The base stands on the floor, FETCH_TABLE_HEIGHT below the table top, with the shoulder pan axis at x = 0.2026:
@@ -122,10 +127,3 @@ def fetch_variant(torso_height: float) -> Path:
         except OSError:
             continue
     raise OSError(f"cannot write the Fetch URDF for torso_height {torso_height} to any of {folders}")
-
-
-def down_quaternion(yaw: float) -> tuple[float, float, float, float]:
-    """Orientation (x, y, z, w) of a grasp frame pointing straight down with its x axis at `yaw` (rad)."""
-    # R = Rz(yaw)·Rx(π): z axis -> −z, x axis -> (cos yaw, sin yaw, 0)
-    c, s = np.cos(yaw / 2), np.sin(yaw / 2)
-    return (float(c), float(s), 0.0, 0.0)

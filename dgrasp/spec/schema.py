@@ -160,6 +160,13 @@ class PlannerSpec(Section):
         0.005,
         description="Sim time charged per planning pass (fit + timeline) under compute_time: model (s).",
     )
+    jacobian_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.0002, description="Sim time charged per Jacobian evaluation under compute_time: model (s)."
+    )
+    otg_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.0002,
+        description="Sim time charged per online trajectory generation (ruckig) under compute_time: model (s).",
+    )
     margin: Annotated[Num, Field(ge=0, le=5)] = Field(
         0.05, description="Slack required between the arm's arrival and the object's (s)."
     )
@@ -170,13 +177,78 @@ class PlannerSpec(Section):
     )
 
 
+class TrackSpec(Section):
+    rate_hz: Annotated[Num, Field(ge=10, le=240)] = Field(
+        60.0, description="Control ticks per second: each re-plans the arm's online trajectory (Hz)."
+    )
+    gain: Annotated[Num, Field(gt=0, le=100)] = Field(
+        10.0,
+        description="While tracking, the grasp frame moves at the object's predicted velocity plus this times its "
+        "distance from the object (1/s).",
+    )
+    approach_height: Annotated[Num, Field(ge=0.02, le=0.3)] = Field(
+        0.08, description="The arm meets the object this far above the grasp height, then descends with it (m)."
+    )
+    descend_speed: Annotated[Num, Field(gt=0, le=2)] = Field(
+        0.4, description="Descent speed of the grasp frame while tracking (m/s)."
+    )
+    close_above: Annotated[Num, Field(ge=0, le=0.1)] = Field(
+        0.02, description="Start closing the fingers when the grasp frame is this far above the grasp height (m)."
+    )
+    lift_speed: Annotated[Num, Field(gt=0, le=2)] = Field(0.5, description="Lift speed after the grasp (m/s).")
+    brake: Annotated[Num, Field(gt=0, le=20)] = Field(
+        3.0, description="After the grasp, the hand slows from the object's speed to rest at this rate (m/s²)."
+    )
+    meet_step: Annotated[Num, Field(gt=0, le=1)] = Field(
+        0.05, description="Spacing of the candidate meeting times tried when planning the approach (s)."
+    )
+    meet_horizon: Annotated[Num, Field(gt=0, le=10)] = Field(
+        2.0, description="The latest meeting time tried, after the decision (s)."
+    )
+    replan_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
+        0.005, description="A re-plan is counted when the meeting point moves more than this between ticks (m)."
+    )
+    meet_slack: Annotated[Num, Field(ge=0, le=2)] = Field(
+        0.3,
+        description="A meeting time is taken only if the arm's fastest approach needs at most 1/(1 + this) of the "
+        "time left: the slack lets the approach follow a changing prediction.",
+    )
+    on_tol: Annotated[Num, Field(gt=0, le=0.05)] = Field(
+        0.004, description="The descent starts once the grasp frame is this close to the object, sideways (m)."
+    )
+    close_tol: Annotated[Num, Field(gt=0, le=0.05)] = Field(
+        0.005, description="The fingers close only while the grasp frame is this close to the object, sideways (m)."
+    )
+    yaw_tol: Annotated[Num, Field(gt=0, le=45)] = Field(
+        8.0,
+        description="... and while the fingers are this well aligned with the object's faces, by the heading of its "
+        "predicted motion (degrees).",
+    )
+    predictor: Literal["local", "path"] = Field(
+        "local",
+        description="local: a short-memory polynomial fit of the last observations, which knows no path shape; "
+        "path: the predictor section's model. Either converges on the settings below.",
+    )
+    local_degree: Annotated[Int, Field(ge=1, le=3)] = Field(2, description="Polynomial degree of the local fit.")
+    local_memory_s: Annotated[Num, Field(gt=0, le=10)] = Field(
+        0.4, description="Memory of the local fit: λ = exp(−1 / (observer.rate_hz · local_memory_s)) (s)."
+    )
+    converge_std: Annotated[Num, Field(gt=0, le=0.1)] = Field(
+        0.01, description="The prediction has converged when its standard error over converge_horizon is below (m)."
+    )
+    converge_horizon: Annotated[Num, Field(gt=0, le=5)] = Field(
+        0.3, description="Convergence is judged this far ahead: about the approach's length (s)."
+    )
+
+
 class ControllerSpec(Section):
     type: Annotated[str, Strict()] = Field(
         "intercept",
         description="Which controller grasps: intercept (the paper's: wait at the predicted intercept and close "
-        "as the object arrives).",
+        "as the object arrives) or track (meet the object and grasp while moving with it).",
         json_schema_extra={"choices": "dgrasp.controllers:CONTROLLERS"},
     )
+    track: TrackSpec = TrackSpec()
 
     @field_validator("type")
     @classmethod

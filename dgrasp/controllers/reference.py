@@ -1,0 +1,140 @@
+"""Where the grasp frame should be while a controller moves with the object (pure numpy).
+
+The object's state comes from the latest prediction (position, velocity and heading by central differences); the
+grasp frame follows it at a height schedule (meet high, descend, hold at the grasp height, lift), and after the
+grasp it carries the object's velocity on while braking to rest. Frames: the table frame, z up; yaw of the grasp
+frame's x axis (rad), the fingers closing across it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+DIFF_DT = 0.01  # s: the central difference of the prediction
+SYMMETRY = math.pi / 2  # the cube looks the same every quarter turn: any of heading + k·π/2 grasps it
+
+
+@dataclass(frozen=True)
+class Target:
+    """A desired grasp-frame state: position (m), velocity (m/s), yaw (rad) and yaw rate (rad/s)."""
+
+    xyz: np.ndarray
+    velocity: np.ndarray
+    yaw: float
+    yaw_rate: float
+
+
+@dataclass(frozen=True)
+class ObjectMotion:
+    """The predicted object at time t: (x, y) (m), velocity (m/s), heading (rad) and its rate (rad/s)."""
+
+    xy: np.ndarray
+    velocity: np.ndarray
+    heading: float
+    heading_rate: float
+
+
+def object_motion(predict: Callable[[np.ndarray], np.ndarray], t: float) -> ObjectMotion:
+    """The predicted object's state at trial time t (s), from `predict(ts) -> (N, 2)`."""
+    p = np.asarray(predict(np.array([t - DIFF_DT, t, t + DIFF_DT])), dtype=float)
+    v0, v1 = (p[1] - p[0]) / DIFF_DT, (p[2] - p[1]) / DIFF_DT
+    velocity = (p[2] - p[0]) / (2 * DIFF_DT)
+    h0, h1 = math.atan2(v0[1], v0[0]), math.atan2(v1[1], v1[0])
+    rate = math.remainder(h1 - h0, 2 * math.pi) / DIFF_DT if min(np.hypot(*v0), np.hypot(*v1)) > 1e-6 else 0.0
+    heading = math.atan2(velocity[1], velocity[0]) if np.hypot(*velocity) > 1e-6 else 0.0
+    return ObjectMotion(p[1], velocity, heading, rate)
+
+
+def grasp_yaw(quaternion) -> float:
+    """The yaw (rad) of a grasp frame's x axis in the table plane, from its quaternion (x, y, z, w)."""
+    x, y, z, w = (float(v) for v in quaternion)
+    return math.atan2(2 * (x * y + w * z), 1 - 2 * (y * y + z * z))
+
+
+def nearest_equivalent(yaw: float, reference: float, period: float = SYMMETRY) -> float:
+    """yaw + k·period nearest to `reference` (rad)."""
+    return reference + math.remainder(yaw - reference, period)
+
+
+@dataclass
+class HeightSchedule:
+    """The grasp frame's height over time (m): `approach` until `t_descend`, then down to `grasp` and from `t_lift`
+    up by `lift_height`, each with a trapezoidal speed profile (peak speed m/s, acceleration `accel` m/s²), so the
+    vertical motion starts and stops smoothly."""
+
+    grasp: float
+    approach: float
+    descend_speed: float
+    lift_speed: float
+    lift_height: float
+    accel: float = 3.0
+    t_descend: float = math.inf
+    t_lift: float = math.inf
+
+    def at(self, t: float) -> tuple[float, float]:
+        """Height (m) and vertical speed (m/s) at trial time t."""
+        if t >= self.t_lift:
+            rise, speed = _trapezoid(t - self.t_lift, self.lift_height, self.lift_speed, self.accel)
+            return self.grasp + rise, speed
+        drop, speed = _trapezoid(t - self.t_descend, self.approach - self.grasp, self.descend_speed, self.accel)
+        return self.approach - drop, -speed
+
+    def at_grasp_height(self) -> float:
+        """When the descent reaches the grasp height (s)."""
+        return self.t_descend + _trapezoid_time(self.approach - self.grasp, self.descend_speed, self.accel)
+
+    def lift_done(self) -> float:
+        return self.t_lift + _trapezoid_time(self.lift_height, self.lift_speed, self.accel)
+
+
+def _trapezoid_time(distance: float, speed: float, accel: float) -> float:
+    """Duration (s) of a rest-to-rest move of `distance` (m) at peak `speed` (m/s) and `accel` (m/s²)."""
+    if speed * speed / accel >= distance:  # triangular
+        return 2.0 * math.sqrt(distance / accel)
+    return distance / speed + speed / accel
+
+
+def _trapezoid(tau: float, distance: float, speed: float, accel: float) -> tuple[float, float]:
+    """Distance covered (m) and speed (m/s) `tau` seconds into that move (0 before it, `distance` after)."""
+    if tau <= 0:
+        return 0.0, 0.0
+    T = _trapezoid_time(distance, speed, accel)
+    if tau >= T:
+        return distance, 0.0
+    peak = min(speed, math.sqrt(distance * accel))
+    ta = peak / accel
+    if tau < ta:
+        return 0.5 * accel * tau**2, accel * tau
+    if tau > T - ta:
+        left = T - tau
+        return distance - 0.5 * accel * left**2, accel * left
+    return 0.5 * accel * ta**2 + peak * (tau - ta), peak
+
+
+@dataclass(frozen=True)
+class Carry:
+    """After the grasp: the hand keeps the object's velocity at `t0` and brakes to rest at `brake` (m/s²)."""
+
+    t0: float
+    xy: np.ndarray
+    velocity: np.ndarray
+    yaw: float
+    brake: float
+
+    @property
+    def stop(self) -> float:
+        return self.t0 + float(np.hypot(*self.velocity)) / self.brake
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) (m) and velocity (m/s) at trial time t."""
+        tau = min(max(0.0, t - self.t0), self.stop - self.t0)
+        speed = float(np.hypot(*self.velocity))
+        if speed < 1e-9:
+            return self.xy.copy(), np.zeros(2)
+        direction = self.velocity / speed
+        xy = self.xy + direction * (speed * tau - 0.5 * self.brake * tau**2)
+        return xy, direction * max(0.0, speed - self.brake * tau) if t < self.stop else np.zeros(2)

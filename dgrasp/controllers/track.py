@@ -1,0 +1,299 @@
+"""Grasp on the move: meet the object where the arm can match its velocity, then descend, close and lift while
+moving with it (pure: step results and the robot's charged kinematics only).
+
+observe → converge (a short-memory local fit by default: it needs no path shape) → choose the earliest meeting
+time the arm can make from rest, with the object still reachable for the grasp after it → approach (online
+trajectories re-aimed every tick at the meeting point as the prediction changes) → track: each tick aims `lead`
+seconds ahead on the predicted path while the height schedule descends → close while tracking → lift while
+carrying the object's velocity on, braking to rest → hold.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
+from dgrasp.controllers.reference import Carry, HeightSchedule, Target, grasp_yaw, nearest_equivalent, object_motion
+from dgrasp.controllers.servo import Servo
+from dgrasp.failures import Failure
+from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
+from dgrasp.motion import PREGRASP_YAW
+from dgrasp.predict import PathPredictor
+from dgrasp.predict.setup import predictor_for
+from dgrasp.timing import gripper_close_time
+
+SETTLE = 0.1  # s after the fingers reach the object's width before the lift
+LIFT_HOLD = 0.3  # s held at lift height before judging
+EPS = 1e-9
+MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision
+FOLLOWABLE = 0.85  # a meeting point is taken only where following the object needs at most this of a joint's limit
+
+
+def track_predictor(spec) -> PathPredictor:
+    """The tracking controller's predictor: a polynomial fit of the last `local_memory_s` seconds (it predicts a
+    short way ahead on any path), or the predictor section's model; both judged over `converge_horizon`."""
+    tr, p = spec.controller.track, spec.predictor
+    if tr.predictor == "path":
+        base = predictor_for(spec)
+        base.horizon, base.converge_std = tr.converge_horizon, tr.converge_std
+        return base
+    lam = math.exp(-1.0 / (spec.observer.rate_hz * tr.local_memory_s))
+    d = tr.local_degree
+    return PathPredictor(
+        degree=(d, d),
+        omega=0.0,
+        lam=lam,
+        delta=p.delta,
+        converge_tol=max(p.converge_tol, tr.converge_std),
+        min_observations=max(p.min_observations, 3 * (d + 1)),
+        horizon=tr.converge_horizon,
+        converge_std=tr.converge_std,
+    )
+
+
+class TrackController(Controller):
+    """Grasp while moving with the object; phases OBSERVING, THINKING, MOVING (approach), TRACKING, CLOSING,
+    LIFTING."""
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        self.cfg = spec.controller.track
+        self.predictor = track_predictor(spec)
+        self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
+        self.t_converged = math.nan
+        self.t_meet = math.nan
+        self.meet_xy = None
+        self.next_tick = -math.inf
+        self.until = -math.inf
+        self.stage = ""
+        self.plans = self.candidates = self.feasible = self.replans = 0
+        self.plan_wall = 0.0
+        self.carry: Carry | None = None
+        self.yaw = PREGRASP_YAW
+        self.reason = ""
+        self.error = self.yaw_error = math.inf
+        self.on_streak = 0
+        self.tick_s = 1.0 / self.cfg.rate_hz
+
+    # -- protocol -------------------------------------------------------------------------------------------
+
+    def reset(self, robot, first: StepResult):
+        self.robot = robot
+        self.servo = Servo(robot, robot.q_pregrasp)
+        tr, arm = self.cfg, self.spec.arm
+        self.height = HeightSchedule(
+            robot.z_grasp, robot.z_grasp + tr.approach_height, tr.descend_speed, tr.lift_speed, arm.lift_height
+        )
+        return self.act(first)
+
+    def observe(self, step: StepResult) -> None:
+        for obs in step.observations:
+            self.predictor.update(obs.t, obs.x, obs.y)
+
+    def act(self, step: StepResult):
+        out: list = []
+        handlers = {
+            Phase.RAMP: self._ramp,
+            Phase.OBSERVING: self._observing,
+            Phase.THINKING: self._thinking,
+            Phase.MOVING: self._approach,
+            Phase.TRACKING: self._tracking,
+            Phase.CLOSING: self._tracking,
+            Phase.LIFTING: self._tracking,
+        }
+        while self.outcome is None and not handlers[self.phase](step.t, out):
+            pass
+        return tuple(out) or None
+
+    @property
+    def committed(self) -> bool:
+        return not math.isnan(self.t_meet)
+
+    def gave_up(self) -> Failure:
+        return Failure.NOT_CONVERGED if math.isnan(self.t_converged) else Failure.NO_FEASIBLE_INTERCEPT
+
+    def view(self) -> TrialView:
+        if self.meet_xy is None:
+            return TrialView(self.phase.value)
+        ts = np.arange(self.t_meet - 1.0, self.t_meet + 1.0, 0.05)
+        return TrialView(self.phase.value, tuple(self.meet_xy), np.asarray(self.predictor.predict(ts)))
+
+    def metrics(self) -> dict:
+        omega = self.predictor.omega
+        meet = self.meet_xy if self.meet_xy is not None else (math.nan, math.nan)
+        return {
+            "t_intercept": float(self.t_meet),
+            "intercept_x": float(meet[0]),
+            "intercept_y": float(meet[1]),
+            "plan_wall_s": self.plan_wall,
+            "observations": self.predictor.n,
+            "t_converged": float(self.t_converged),
+            "plans": self.plans,
+            "ik_candidates": self.candidates,
+            "ik_feasible": self.feasible,
+            "t_arrival_planned": float(self.t_meet),
+            "replans": self.replans,
+            "omega": float(omega) if omega is not None else math.nan,
+        }
+
+    # -- phases (True: step the world; False: the next phase runs now) ----------------------------------------
+
+    def _ramp(self, t: float, out: list) -> bool:
+        if t >= -EPS:
+            self.phase = Phase.OBSERVING
+        return True
+
+    def _observing(self, t: float, out: list) -> bool:
+        if t >= self.spec.planner.horizon:
+            self.finish(self.gave_up(), self.reason or "no meeting point within the planning horizon")
+            return True
+        if not self.predictor.converged() or t < self.next_tick - EPS:
+            return True
+        if math.isnan(self.t_converged):
+            self.t_converged = t
+        self.next_tick = t + 1.0 / self.cfg.rate_hz
+        before = self.robot.ledger.charged_s
+        chosen = self._meet(t)
+        self.plans += 1
+        self.until, self.phase = t + self.robot.ledger.charged_s - before, Phase.THINKING
+        self.pending = chosen
+        return False
+
+    def _thinking(self, t: float, out: list) -> bool:
+        if t < self.until - EPS:
+            return True
+        self.phase = Phase.OBSERVING
+        if self.pending is None:
+            return True
+        self.t_meet, target = self.pending
+        self.meet_xy = target.xyz[:2].copy()
+        self.yaw = target.yaw
+        cands = ((self.t_meet, *self.meet_xy, True),)
+        self.report(Committed(t, self.t_meet, tuple(self.meet_xy), self.predictor.predict, cands))
+        self.phase = Phase.MOVING
+        return self._retarget(t, out, self.t_meet, target)
+
+    def _meet(self, t: float):
+        """The earliest meeting time the arm makes from rest, the object still reachable through the grasp after
+        it: (t_meet, target) or None."""
+        cfg, servo = self.cfg, self.servo
+        hold = self.height.approach - self.height.grasp
+        window = hold / cfg.descend_speed + self.t_gripper + SETTLE
+        t_m = t + MIN_LEAD
+        while t_m <= t + cfg.meet_horizon:
+            target = self._target(t_m, self.height.approach, 0.0)
+            self.candidates += 1
+            if self._in_workspace(target.xyz):
+                duration, plan, why = servo.time_to(target)
+                later = self._target(t_m + window, self.height.grasp, 0.0)
+                followable = servo.goal_ratio <= FOLLOWABLE
+                if plan is not None and followable and t + duration * (1 + cfg.meet_slack) + servo.tick_cost() < t_m:
+                    reach, _, _ = servo.goal(later, seed=plan.goal_q)
+                    if reach is not None and servo.goal_ratio <= FOLLOWABLE:
+                        self.feasible += 1
+                        return t_m, target
+                self.reason = why or "the arm cannot meet the object in time"
+            t_m += cfg.meet_step
+        return None
+
+    def _approach(self, t: float, out: list) -> bool:
+        if t >= self.t_meet - EPS:
+            self.phase = Phase.TRACKING
+            return False
+        if t < self.next_tick - EPS:
+            return True
+        target = self._target(self.t_meet, self.height.approach, 0.0)
+        tick = self.servo.plan(t, target, self.t_meet)
+        self.next_tick = t + 1.0 / self.cfg.rate_hz
+        if (
+            tick.trajectory is not None
+            and tick.start + tick.trajectory.duration <= self.t_meet + 1.0 / self.cfg.rate_hz
+        ):
+            if np.linalg.norm(target.xyz[:2] - self.meet_xy) > self.cfg.replan_tol:
+                self.replans += 1
+            self.meet_xy = target.xyz[:2].copy()
+            self._command(tick, out)
+        return True  # a re-aim that would arrive late is not taken: tracking catches up after the meeting
+
+    def _retarget(self, t: float, out: list, t_goal: float, target: Target) -> bool:
+        tick = self.servo.plan(t, target, t_goal)
+        self.next_tick = t + 1.0 / self.cfg.rate_hz
+        if tick.trajectory is None:
+            failure = Failure.LOST_TRACK if self.committed else Failure.NO_FEASIBLE_INTERCEPT
+            self.finish(failure, f"{tick.reason} at t = {t:.3f} s")
+            return True
+        self._command(tick, out)
+        return True
+
+    def _command(self, tick, out: list) -> None:
+        self.servo.commit(tick)
+        self.yaw = self.servo.goal_yaw  # the next target's yaw is taken nearest this one: no jump of a quarter turn
+        out.append(FollowTrajectory(tick.trajectory, tick.start))
+
+    def _tracking(self, t: float, out: list) -> bool:
+        self._events(t, out)
+        if self.outcome is not None or t < self.next_tick - EPS:
+            return True
+        self.next_tick = t + self.tick_s
+        target = self._target(t, *self.height.at(t))
+        if not self._in_workspace(target.xyz):
+            self.finish(Failure.LOST_TRACK, f"the object leaves the workspace at t = {t:.3f} s")
+            return True
+        position, quaternion = self.robot.forward(self.robot.joint_positions())
+        yaw = grasp_yaw(quaternion)
+        target_yaw = nearest_equivalent(target.yaw, yaw)  # any quarter turn grasps the cube
+        error = target.xyz - position
+        if self.carry is None:
+            self.error = float(np.hypot(*error[:2]))
+            self.yaw_error = abs(math.degrees(target_yaw - yaw))
+            self.on_streak = self.on_streak + 1 if self.error < self.cfg.on_tol else 0
+            if self.on_streak >= 2 and math.isinf(self.height.t_descend):
+                self.height.t_descend = t
+        linear = target.velocity + self.cfg.gain * error
+        yaw_rate = target.yaw_rate + self.cfg.gain * math.remainder(target_yaw - yaw, 2 * math.pi)
+        out.append(GraspVelocity(tuple(float(v) for v in linear), float(yaw_rate)))
+        return True
+
+    def _events(self, t: float, out: list) -> None:
+        """The grasp's milestones on the height schedule: close, closed, settled (lift), lifted, held."""
+        t_close = self.height.at_grasp_height() - self.cfg.close_above / self.cfg.descend_speed
+        g = self.spec.gripper
+        aligned = self.error < self.cfg.close_tol and self.yaw_error < self.cfg.yaw_tol
+        if self.phase == Phase.TRACKING and t >= t_close - EPS and aligned:
+            self.phase, self.until = Phase.CLOSING, t + self.t_gripper
+            out.append(SetGripper(0.0, g.velocity / 2, g.force))
+        elif self.phase == Phase.CLOSING and self.stage == "" and t >= self.until - EPS:
+            motion = object_motion(self.predictor.predict, t)
+            self.report(Closed(motion.xy, motion.heading))
+            self.stage, self.until = "settle", t + SETTLE
+        elif self.phase == Phase.CLOSING and self.stage == "settle" and t >= self.until - EPS:
+            self.report(Settled())
+            motion = object_motion(self.predictor.predict, t)
+            self.carry = Carry(t, motion.xy, motion.velocity, self.yaw, self.cfg.brake)
+            self.height.t_lift = t
+            self.phase, self.stage = Phase.LIFTING, "lifting"
+            out.append(Perceive(False))
+            self.until = max(self.height.lift_done(), self.carry.stop) + SETTLE
+        elif self.phase == Phase.LIFTING and self.stage == "lifting" and t >= self.until - EPS:
+            self.report(Lifted(t))
+            self.stage, self.until = "holding", t + LIFT_HOLD
+        elif self.phase == Phase.LIFTING and self.stage == "holding" and t >= self.until - EPS:
+            self.finish(None)
+
+    # -- the reference ------------------------------------------------------------------------------------------
+
+    def _target(self, t: float, z: float, vz: float) -> Target:
+        """The grasp frame over the object predicted at t (after the grasp: carried, braking), at height z."""
+        if self.carry is not None:
+            xy, v = self.carry.at(t)
+            return Target(np.array([*xy, z]), np.array([*v, vz]), self.carry.yaw, 0.0)
+        m = object_motion(self.predictor.predict, t)
+        yaw = nearest_equivalent(m.heading, self.yaw)
+        return Target(np.array([*m.xy, z]), np.array([*m.velocity, vz]), yaw, m.heading_rate)
+
+    def _in_workspace(self, xyz: np.ndarray) -> bool:
+        (x0, x1), (y0, y1) = self.spec.scene.table_x, self.spec.scene.table_y
+        m = self.spec.object.size
+        return bool(x0 + m < xyz[0] < x1 - m and y0 + m < xyz[1] < y1 - m)

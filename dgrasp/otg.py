@@ -1,0 +1,106 @@
+"""Online trajectory generation to moving targets (ruckig), pure: jerk-limited joint trajectories from the arm's
+current state (position, velocity, acceleration) to a target position *and velocity*, within the joint's
+position, velocity, acceleration and jerk limits.
+
+A tracking controller re-plans one every control tick from the state its last trajectory commands at the moment the
+new one takes effect, so consecutive trajectories join without a jump. Units: rad, rad/s, rad/s², rad/s³; s.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint limits: positions (lower, upper), velocity, acceleration, jerk."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    v_max: np.ndarray
+    a_max: np.ndarray
+    j_max: np.ndarray
+
+
+@dataclass(frozen=True)
+class JointState:
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    @classmethod
+    def at_rest(cls, q) -> JointState:
+        q = np.asarray(q, dtype=float)
+        return cls(q, np.zeros_like(q), np.zeros_like(q))
+
+
+class OnlineTrajectory:
+    """A ruckig trajectory with the interface the arm streams (sample, duration, q0, q1) plus `state(t)`.
+
+    After `duration` it continues at the target velocity (extrapolated linearly, zero acceleration): a tracking
+    target keeps moving, and the next plan arrives before this one is used up.
+    """
+
+    open_ended = True  # the arm keeps streaming it after `duration` (see dgrasp.sim.arm.Arm.follow)
+
+    def __init__(self, trajectory: ruckig.Trajectory, start: JointState, target: JointState):
+        self._trajectory = trajectory
+        self.duration = float(trajectory.duration)
+        self.start, self.target = start, target
+        self.q0, self.q1 = start.q, target.q
+
+    def state(self, t: float) -> JointState:
+        """Joint positions, velocities and accelerations t seconds after the start."""
+        if t >= self.duration:
+            late = t - self.duration
+            return JointState(self.target.q + self.target.qd * late, self.target.qd.copy(), np.zeros_like(self.q1))
+        q, qd, qdd = self._trajectory.at_time(max(float(t), 0.0))
+        return JointState(np.asarray(q), np.asarray(qd), np.asarray(qdd))
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray]:
+        s = self.state(float(t))
+        return s.q, s.qd
+
+
+@dataclass(frozen=True)
+class OTGResult:
+    trajectory: OnlineTrajectory | None
+    wall_s: float
+    reason: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.trajectory is not None
+
+
+def plan(start: JointState, target: JointState, limits: Limits, minimum_duration: float = 0.0) -> OTGResult:
+    """The time-optimal jerk-limited trajectory from `start` to `target` (at least `minimum_duration` long)."""
+    t0 = time.perf_counter()
+    n = len(start.q)
+    if np.any(np.abs(target.qd) > limits.v_max):
+        return OTGResult(None, time.perf_counter() - t0, "the target velocity exceeds a joint's limit")
+    inp = ruckig.InputParameter(n)
+    inp.current_position, inp.current_velocity = (
+        start.q.tolist(),
+        np.clip(start.qd, -limits.v_max, limits.v_max).tolist(),
+    )
+    inp.current_acceleration = np.clip(start.qdd, -limits.a_max, limits.a_max).tolist()
+    inp.target_position, inp.target_velocity = target.q.tolist(), target.qd.tolist()
+    inp.target_acceleration = [0.0] * n
+    inp.max_velocity, inp.max_acceleration = limits.v_max.tolist(), limits.a_max.tolist()
+    inp.max_jerk = limits.j_max.tolist()
+    inp.max_position, inp.min_position = limits.upper.tolist(), limits.lower.tolist()
+    inp.minimum_duration = float(minimum_duration) if minimum_duration > 0 else None
+    trajectory = ruckig.Trajectory(n)
+    try:
+        result = ruckig.Ruckig(n).calculate(inp, trajectory)
+    except RuntimeError as exc:  # ruckig raises on inputs it cannot solve (e.g. a target outside the limits)
+        return OTGResult(None, time.perf_counter() - t0, f"ruckig: {exc}")
+    wall = time.perf_counter() - t0
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        return OTGResult(None, wall, f"ruckig: {result.name}")
+    return OTGResult(OnlineTrajectory(trajectory, start, target), wall)
