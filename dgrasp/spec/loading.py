@@ -17,14 +17,20 @@ from dgrasp.spec.schema import ExperimentSpec
 from dgrasp.spec.types import SpecError
 from dgrasp.spec.yamlio import parse_yaml
 
+MAX_SPEC_BYTES = 256 * 1024  # a spec is a few hundred bytes; YAML parsing is ~1 s per MB
+
 
 def read_spec_file(path: str | Path) -> dict:
-    """Read a spec file into a plain dict (not yet validated)."""
+    """Read a spec file into a plain dict (not yet validated); files over MAX_SPEC_BYTES are refused."""
     p = Path(path)
     if not p.exists():
         raise SpecError(str(p), "", "no such file")
     if p.is_dir():
         raise SpecError(str(p), "", "is a directory; expected a YAML spec file")
+    if not p.is_file():
+        raise SpecError(str(p), "", "is not a regular file")
+    if p.stat().st_size > MAX_SPEC_BYTES:
+        raise SpecError(str(p), "", f"{p.stat().st_size} bytes; a spec file is at most {MAX_SPEC_BYTES} bytes")
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -140,14 +146,27 @@ def _allowed_keys(loc: list[str], data: Any) -> str:
 
 
 def load_spec(path: str | Path, overrides: Sequence[str] = ()) -> ExperimentSpec:
-    """Load, override and validate a spec file. Raises SpecError (file, dotted key, what is allowed)."""
-    data = read_spec_file(path)
+    """Load, override and validate a spec file. Raises SpecError (file, dotted key, what is allowed).
+
+    A relative planner.tpose_table is made absolute: from the file, against the file's folder; from --set,
+    against the current folder."""
+    data = _absolute_table(read_spec_file(path), Path(path).parent)
     for assignment in overrides:
         data = apply_override(data, assignment)
+        if assignment.partition("=")[0].strip() == "planner.tpose_table":
+            data = _absolute_table(data, Path.cwd())
     source = str(path) if not overrides else f"{path} (with --set)"
     spec = validate_spec(data, source)
     check_optional_extras(spec, source)
     return spec
+
+
+def _absolute_table(data: dict, base: Path) -> dict:
+    planner = data.get("planner")
+    table = planner.get("tpose_table") if isinstance(planner, dict) else None
+    if not isinstance(table, str) or table == "auto" or not table.strip() or Path(table).is_absolute():
+        return data
+    return {**data, "planner": {**planner, "tpose_table": str((base / table).absolute())}}
 
 
 def spec_to_yaml(spec: ExperimentSpec) -> str:

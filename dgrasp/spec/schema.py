@@ -84,6 +84,12 @@ class ObserverSpec(Section):
         0.03, description="Sim time charged per camera frame under planner.compute_time: model (s)."
     )
 
+    @model_validator(mode="after")
+    def _looks_somewhere(self) -> ObserverSpec:
+        if self.eye is not None and self.eye == self.target:
+            raise ValueError(f"observer.eye: equals observer.target {list(self.target)}; the camera would see nothing")
+        return self
+
 
 class PredictorSpec(Section):
     degree: Degree | tuple[Degree, Degree] = Field(
@@ -130,7 +136,7 @@ class PredictorSpec(Section):
 
 class PlannerSpec(Section):
     horizon: Annotated[Num, Field(gt=0, le=120)] = Field(30.0, description="Planning timeline length (s).")
-    dt: Annotated[Num, Field(gt=0, le=1)] = Field(0.01, description="Planning timeline step (s).")
+    dt: Annotated[Num, Field(ge=0.001, le=1)] = Field(0.01, description="Planning timeline step (s).")
     k: Annotated[Int, Field(ge=1, le=256)] = Field(8, description="IK candidates sampled per plan.")
     spacing: Annotated[Num, Field(gt=0, le=0.5)] = Field(
         0.02, description="Distance between consecutive candidates along the predicted path (m)."
@@ -208,6 +214,11 @@ class ExperimentSpec(Section):
 
     @model_validator(mode="after")
     def _consistent(self) -> ExperimentSpec:
+        if self.observer.rate_hz > self.sim.rate_hz:
+            raise ValueError(
+                f"observer.rate_hz: {self.observer.rate_hz:g} Hz is above sim.rate_hz = {self.sim.rate_hz:g} Hz "
+                "(the object is observed at physics steps)"
+            )
         if self.gripper.max_opening <= self.object.size:
             raise ValueError(f"gripper.max_opening: must exceed object.size = {self.object.size} m")
         limits = {"x": self.scene.table_x, "y": self.scene.table_y}

@@ -47,10 +47,15 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
+MAX_DEPTH = 12  # nesting of mappings and lists; a spec needs 3
+
+
 def parse_yaml(text: str, source: str) -> Any:
-    """Parse YAML text strictly; raise SpecError naming `source` and the line."""
+    """Parse YAML text strictly; raise SpecError naming `source` and the line (or the nesting, if too deep)."""
     try:
-        return yaml.load(text, Loader=_StrictLoader)
+        data = yaml.load(text, Loader=_StrictLoader)
+    except RecursionError:
+        raise SpecError(source, "", f"nested too deeply (a spec has at most {MAX_DEPTH} levels)") from None
     except _DuplicateKey as exc:
         line = exc.problem_mark.line + 1 if exc.problem_mark else "?"
         raise SpecError(source, "", f"line {line}: {exc.problem}") from None
@@ -59,3 +64,25 @@ def parse_yaml(text: str, source: str) -> Any:
         where = f"line {mark.line + 1}: " if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError(source, "", f"{where}not valid YAML ({problem})") from None
+    _height(data, source, 0, {}, set())
+    return data
+
+
+def _height(node: Any, source: str, depth: int, memo: dict[int, int], active: set[int]) -> int:
+    """Levels of nesting below `node` (at `depth`); SpecError beyond MAX_DEPTH or for an alias inside itself.
+    Aliased nodes are measured once (memo), so an alias bomb costs no more than its text."""
+    if not isinstance(node, dict | list):
+        return 0
+    key = id(node)
+    if key in active:
+        raise SpecError(source, "", "an alias refers to itself")
+    if key not in memo:
+        if depth >= MAX_DEPTH:
+            raise SpecError(source, "", f"nested too deeply (a spec has at most {MAX_DEPTH} levels)")
+        active.add(key)
+        children = node.values() if isinstance(node, dict) else node
+        memo[key] = 1 + max((_height(c, source, depth + 1, memo, active) for c in children), default=0)
+        active.discard(key)
+    if depth + memo[key] > MAX_DEPTH:
+        raise SpecError(source, "", f"nested too deeply (a spec has at most {MAX_DEPTH} levels)")
+    return memo[key]
