@@ -1,7 +1,8 @@
-"""Run folders: atomic file writes, the resolved spec, and provenance (run.json)."""
+"""Run folders: atomic file writes, the resolved spec, provenance (run.json), and one run per folder at a time."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -9,7 +10,8 @@ import socket
 import subprocess
 import sys
 import tempfile
-from collections.abc import Sequence
+import traceback
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib import metadata
@@ -17,17 +19,28 @@ from pathlib import Path
 
 import pandas as pd
 
+from dgrasp.errors import note, one_line
+from dgrasp.runlock import RunLock, stale_note
 from dgrasp.spec import ExperimentSpec, spec_to_yaml
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 
+def file_mode() -> int:
+    """The mode a new file gets from open(): 0o666 less the umask (group/other-readable under the usual 022)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write `data` to `path` so that readers see the old file or the new one, never a part."""
+    """Write `data` to `path` so that readers see the old file or the new one, never a part. The file gets the
+    usual mode (file_mode), not mkstemp's 0600, so a shared cache stays readable by the group."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, file_mode())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -113,6 +126,7 @@ class RunFolder:
             "versions": versions(),
             "git": git_state(),
             "host": socket.gethostname(),
+            "pid": os.getpid(),
             "start": _now(),
             "end": None,
             "status": "running",
@@ -126,3 +140,37 @@ class RunFolder:
     def finish(self, status: str = "ok", **extra: object) -> None:
         self.info.update(extra, end=_now(), status=status)
         self.write_info()
+
+
+@contextlib.contextmanager
+def locked_run(path: str | Path, argv: Sequence[str] = ()) -> Iterator[RunLock]:
+    """Hold run folder `path` for one run (RunLock: a second run is refused, a stale lock reported and taken over),
+    and never leave this run's run.json at `running`: `interrupted` after KeyboardInterrupt (SIGINT, SIGTERM),
+    `failed` with the reason and the traceback after any other exception."""
+    with RunLock(path, " ".join(argv)) as lock:
+        stale = stale_note(lock)
+        if stale:
+            note(stale)
+        try:
+            yield lock
+        except KeyboardInterrupt:
+            settle(Path(path), "interrupted")
+            raise
+        except Exception as exc:
+            settle(Path(path), "failed", exc)
+            raise
+
+
+def settle(path: Path, status: str, exc: BaseException | None = None) -> None:
+    """Set the status of run.json in `path` if this process wrote it and it still says `running`."""
+    info_path = path / "run.json"
+    try:
+        info = json.loads(info_path.read_text())
+    except (OSError, ValueError):
+        return
+    if info.get("status") != "running" or info.get("pid") != os.getpid():
+        return
+    info.update(status=status, end=_now())
+    if exc is not None:
+        info.update(error=one_line(exc), traceback="".join(traceback.format_exception(exc)))
+    atomic_write_json(info_path, info)

@@ -1,14 +1,16 @@
 """Run independent jobs (trials, sweep points): in this process, in a local process pool, or on a Dask cluster.
 
 A job is a picklable module-level function with its arguments. Workers create their own physics clients; the
-parent never holds one while a pool runs. A job that raises, hangs past its wall-clock timeout, or kills its
-worker process comes back as a JobResult with an error, and the rest of the batch goes on.
+parent never holds one while a pool runs; each worker uses one BLAS/OpenMP thread. A job that raises, hangs past
+its wall-clock timeout, or kills its worker process comes back as a JobResult with an error and its kind (error,
+wall_timeout, crash), and the rest of the batch goes on.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
 import time
 import traceback
@@ -16,6 +18,10 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, field
 from typing import Any
+
+from dgrasp.errors import one_line
+
+DASK_CONNECT_S = 10.0  # how long a Dask client waits for its scheduler (s)
 
 
 @dataclass(frozen=True)
@@ -27,13 +33,15 @@ class Job:
 
 @dataclass(frozen=True)
 class JobResult:
-    """A finished job: its value, or `error` (a one-line reason: crash, timeout or exception) and detail."""
+    """A finished job: its value, or `error` (a one-line reason), its kind (error: the job raised; wall_timeout: no
+    result within the wall-clock limit; crash: the worker process died) and detail."""
 
     key: str
     value: Any = None
     error: str | None = None
     detail: str = ""
     wall_s: float = 0.0
+    kind: str = ""
 
     @property
     def ok(self) -> bool:
@@ -49,8 +57,32 @@ def _call(fn: Callable[..., Any], args: tuple) -> tuple[Any, float]:
     return fn(*args), time.perf_counter() - start
 
 
+THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def _worker_init() -> None:
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    """In each worker: one thread per process, and SIGTERM ends the worker (the parent turns it into Ctrl-C)."""
+    for name in THREAD_VARS:
+        os.environ.setdefault(name, "1")
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """While the block runs (in the main thread), SIGTERM raises KeyboardInterrupt like Ctrl-C does."""
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def run_jobs(
@@ -99,7 +131,7 @@ def _serial(jobs: Iterable[Job]) -> Iterator[JobResult]:
         try:
             value, wall = _call(job.fn, job.args)
         except Exception as exc:  # a failing job is a result, not the end of the batch
-            yield JobResult(job.key, None, _one_line(exc), traceback.format_exc(), time.perf_counter() - start)
+            yield JobResult(job.key, None, one_line(exc), traceback.format_exc(), time.perf_counter() - start, "error")
         else:
             yield JobResult(job.key, value, None, "", wall)
 
@@ -117,11 +149,12 @@ def _pool(jobs: Sequence[Job], workers: int, timeout: float | None) -> Iterator[
                 try:
                     value, wall = future.result()
                 except FutureTimeout:
-                    yield JobResult(job.key, None, f"timeout: no result within {timeout:g} s wall")
+                    yield JobResult(job.key, None, _timeout_text(timeout), kind="wall_timeout")
                 except ProcessExpired as exc:
-                    yield JobResult(job.key, None, f"crash: worker died (exit code {exc.exitcode})")
+                    yield JobResult(job.key, None, f"crash: worker died (exit code {exc.exitcode})", kind="crash")
                 except Exception as exc:
-                    yield JobResult(job.key, None, _one_line(exc), getattr(exc, "traceback", "") or repr(exc))
+                    detail = getattr(exc, "traceback", "") or repr(exc)
+                    yield JobResult(job.key, None, one_line(exc), detail, kind="error")
                 else:
                     yield JobResult(job.key, value, None, "", wall)
         finally:
@@ -140,14 +173,18 @@ def _as_completed(futures: dict) -> Iterator:
         yield from sorted(done, key=lambda f: futures[f].key)
 
 
+def _timeout_text(timeout: float | None) -> str:
+    return f"timeout: no result within {timeout:g} s wall"
+
+
 def _dask(jobs: Sequence[Job], workers: int, timeout: float | None, scheduler: str | None) -> Iterator[JobResult]:
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, KilledWorker, LocalCluster, as_completed
     except ImportError:
         raise RuntimeError('the dask backend needs the dask extra: pip install -e ".[dask]"') from None
     with contextlib.ExitStack() as stack:
         if scheduler:
-            client = stack.enter_context(Client(scheduler))
+            client = stack.enter_context(Client(scheduler, timeout=DASK_CONNECT_S))
         else:
             cluster = stack.enter_context(
                 LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
@@ -160,21 +197,24 @@ def _dask(jobs: Sequence[Job], workers: int, timeout: float | None, scheduler: s
             job = futures[future]
             try:
                 value, wall = future.result(timeout=timeout)
+            except KilledWorker as exc:
+                yield JobResult(job.key, None, f"crash: {one_line(exc)}", repr(exc), kind="crash")
+            except (FutureTimeout, TimeoutError):
+                yield JobResult(job.key, None, _timeout_text(timeout), kind="wall_timeout")
             except Exception as exc:
-                yield JobResult(job.key, None, _one_line(exc), repr(exc))
+                yield JobResult(job.key, None, one_line(exc), repr(exc), kind="error")
             else:
                 yield JobResult(job.key, value, None, "", wall)
 
 
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
-
-
 @dataclass
 class _RichProgress:
+    """A progress callback: progress(done, total) from the runner, record(success) for each finished trial."""
+
     label: str
     total: int
+    successes: int = 0
+    recorded: int = 0
     _progress: Any = field(default=None, repr=False)
     _task: Any = field(default=None, repr=False)
 
@@ -182,25 +222,50 @@ class _RichProgress:
         if self._progress is not None:
             self._progress.update(self._task, completed=done, total=total)
 
+    def record(self, success: bool) -> None:
+        """Count one finished trial, and whether it succeeded, for the bar's `successes` column."""
+        self.successes += bool(success)
+        self.recorded += 1
+        if self._progress is not None:
+            self._progress.update(self._task, successes=f"{self.successes}/{self.recorded} ok")
+
+
+def show_progress() -> bool:
+    """Draw bars when stderr is a terminal, and not under CI or TERM=dumb; DGRASP_PROGRESS=1 or 0 decides."""
+    forced = os.environ.get("DGRASP_PROGRESS")
+    if forced in ("0", "1"):
+        return forced == "1"
+    return sys.stderr.isatty() and not os.environ.get("CI") and os.environ.get("TERM") != "dumb"
+
 
 @contextlib.contextmanager
 def rich_progress(label: str, total: int):
-    """A progress bar on stderr (quiet when stderr is not a terminal and DGRASP_PROGRESS is not set)."""
+    """A progress bar on stderr: done/total, successes so far (when recorded), elapsed time and ETA. Quiet when
+    show_progress() says so (pipes, CI)."""
     bar = _RichProgress(label, total)
-    show = sys.stderr.isatty() or os.environ.get("DGRASP_PROGRESS") == "1"
-    if not show:
+    if not show_progress():
         yield bar
         return
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     with Progress(
         TextColumn("{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
+        TextColumn("{task.fields[successes]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
         TimeRemainingColumn(),
         console=Console(stderr=True),
         transient=False,
     ) as progress:
-        bar._progress, bar._task = progress, progress.add_task(label, total=total)
+        bar._progress, bar._task = progress, progress.add_task(label, total=total or None, successes="")
         yield bar

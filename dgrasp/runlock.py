@@ -1,0 +1,202 @@
+"""One run per folder: an exclusive lock on DIR/run.lock, a small JSON file naming its holder (pid, host, command,
+start time).
+
+The lock is an flock(2) on the file, so the kernel drops it when the holder dies, however it dies; the file itself
+is removed on a clean release. A lock file that is still there but not held was left by a run that was killed: it
+is reported as stale and taken over. On a filesystem without flock the holder's pid is checked instead (same
+host only).
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import socket
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from dgrasp.errors import InputError
+
+LOCK_NAME = "run.lock"
+_NO_LOCKS = (errno.ENOLCK, errno.EOPNOTSUPP, errno.EINVAL, errno.ENOSYS)
+
+
+class LockError(InputError):
+    """The run folder is held by another run (or cannot be locked)."""
+
+
+@dataclass(frozen=True)
+class Holder:
+    """Who holds (or held) a run folder's lock."""
+
+    pid: int
+    host: str
+    command: str
+    since: str  # ISO 8601, UTC
+
+    @classmethod
+    def me(cls, command: str) -> Holder:
+        now = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        return cls(os.getpid(), socket.gethostname(), command, now)
+
+    @classmethod
+    def parse(cls, text: str) -> Holder | None:
+        try:
+            data = json.loads(text)
+            return cls(int(data["pid"]), str(data["host"]), str(data.get("command", "")), str(data.get("since", "")))
+        except (ValueError, TypeError, KeyError):
+            return None
+
+    def alive(self) -> bool | None:
+        """Whether the holder's process still runs; None when it is on another host."""
+        if self.host != socket.gethostname():
+            return None
+        try:
+            os.kill(self.pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def describe(self) -> str:
+        what = f" ({self.command})" if self.command else ""
+        return f"pid {self.pid} on {self.host}{what}, since {self.since or '?'}"
+
+
+class RunLock:
+    """Hold `folder` for one run: `with RunLock(folder, "dgrasp evaluate ..."):`. Creates the folder (and removes
+    it again on release if it is still empty and this lock created it). Raises LockError when another run holds it.
+    """
+
+    def __init__(self, folder: str | Path, command: str = ""):
+        self.folder, self.command = Path(folder), command
+        self.path = self.folder / LOCK_NAME
+        self.stale: Holder | None = None  # the holder of a stale lock taken over
+        self._fd: int | None = None
+        self._created: list[Path] = []
+
+    def __enter__(self) -> RunLock:
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+    def acquire(self) -> RunLock:
+        self._created = _make_dirs(self.folder)
+        try:
+            fd, previous = self._lock()
+            me = Holder.me(self.command)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(asdict(me)) + "\n").encode(), 0)
+        except BaseException:
+            self._remove_created()
+            raise
+        self._fd = fd
+        self.stale = Holder.parse(previous) if previous.strip() else None
+        return self
+
+    def _lock(self) -> tuple[int, str]:
+        """Open and lock the lock file; retry when the file was replaced between open and lock."""
+        for _ in range(10):
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                check_free(self.folder)  # raises LockError naming the holder
+                continue
+            except OSError as exc:
+                if exc.errno not in _NO_LOCKS:
+                    os.close(fd)
+                    raise
+                return fd, self._no_flock(fd)
+            if _same_file(fd, self.path):
+                return fd, _read(fd)
+            os.close(fd)
+        raise LockError(f"{self.folder}: could not lock {LOCK_NAME} (it keeps being replaced)")
+
+    def _no_flock(self, fd: int) -> str:
+        """A filesystem without flock: refuse when the recorded holder still runs on this host."""
+        previous = _read(fd)
+        holder = Holder.parse(previous)
+        if holder is not None and holder.pid != os.getpid() and holder.alive() is not False:
+            os.close(fd)
+            raise LockError(f"{self.folder}: in use by another dgrasp run ({holder.describe()}); wait for it")
+        return previous
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        try:
+            if _same_file(self._fd, self.path):
+                self.path.unlink()
+        finally:
+            os.close(self._fd)
+            self._fd = None
+            self._remove_created()
+
+    def _remove_created(self) -> None:
+        for path in reversed(self._created):
+            try:
+                path.rmdir()
+            except OSError:
+                break
+        self._created = []
+
+
+def check_free(folder: str | Path) -> None:
+    """Raise LockError if another run holds `folder` now (a probe that writes nothing)."""
+    path = Path(folder) / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = Holder.parse(_read(fd))
+        who = holder.describe() if holder else "an unknown process"
+        raise LockError(f"{folder}: in use by another dgrasp run ({who}); wait for it or use another --out") from None
+    except OSError:
+        return
+    finally:
+        os.close(fd)
+
+
+def _make_dirs(folder: Path) -> list[Path]:
+    """mkdir -p; returns the folders it created, outermost first."""
+    missing = []
+    for path in (folder, *folder.parents):
+        if path.exists():
+            break
+        missing.append(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    return list(reversed(missing))
+
+
+def _read(fd: int) -> str:
+    try:
+        return os.pread(fd, 4096, 0).decode("utf-8", "replace")
+    except OSError:
+        return ""
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    try:
+        a, b = os.fstat(fd), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def stale_note(lock: RunLock) -> str | None:
+    """The one-line report of a stale lock that was taken over, or None."""
+    h = lock.stale
+    if h is None:
+        return None
+    state = {False: "no longer running", None: "on another host"}.get(h.alive(), "no longer holding it")
+    return f"{lock.path}: stale lock of {h.describe()} ({state}) taken over"
