@@ -4,10 +4,12 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DGRASP := $(BIN)/dgrasp
-WORKERS ?= 2
+# Worker processes of `make reproduce`: every core by default, one thread each (OPENBLAS/OMP below).
+WORKERS ?= $(shell nproc 2>/dev/null || echo 1)
 
 export MPLBACKEND := Agg
 export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
 export PYTHONHASHSEED := 0
 
 .DEFAULT_GOAL := help

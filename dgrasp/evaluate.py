@@ -1,16 +1,16 @@
-"""Many trials: grids of settings, parallel execution, resume, trials.csv and summary.csv.
+"""Many trials: a batch of grid settings run into one run folder, safely.
 
-Every finished trial is appended at once to DIR/trials.jsonl (flushed and fsynced), keyed by the hash of its
-resolved setting and its index, so an interrupted run loses nothing and `--resume` skips what is done.
-trials.csv and summary.csv are rewritten atomically as the run goes and at the end.
+Before the folder is touched, everything that can be checked is (preflight: the output folder, the t_pose tables
+and cache, the scheduler; the journal's finished trials). Then the folder is locked (one run at a time), spec.yaml
+and run.json are written, and every finished trial is appended at once to DIR/trials.jsonl (dgrasp.journal), so an
+interrupted run loses nothing and `--resume` skips what is done. trials.csv, summary.csv and examples.csv are
+rewritten atomically as the run goes and at the end. run.json ends `ok`, `interrupted` (SIGINT, SIGTERM) or
+`failed` (an internal error, or every trial errored).
 """
 
 from __future__ import annotations
 
-import hashlib
-import itertools
-import json
-import math
+import contextlib
 import os
 import shlex
 import time
@@ -18,54 +18,38 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from dgrasp import runner
-from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text
-from dgrasp.spec import ExperimentSpec, SpecError, check_optional_extras, parse_yaml, with_overrides
+from dgrasp import journal, preflight, runner
+from dgrasp.errors import note
+from dgrasp.failures import Failure
+from dgrasp.grid import GridPoint, grid_points, spec_hash
+from dgrasp.results import RunFolder, atomic_write_csv, locked_run
+from dgrasp.runlock import check_free
+from dgrasp.spec import ExperimentSpec, SpecError, with_overrides
+from dgrasp.tables import examples_frame, summary_frame, summary_text, trials_frame, wilson_interval
+
+__all__ = [
+    "EvalResult",
+    "GridPoint",
+    "check_feasible",
+    "examples_frame",
+    "grid_points",
+    "run_batch",
+    "run_to_folder",
+    "summary_frame",
+    "summary_text",
+    "trials_frame",
+    "wilson_interval",
+]
 
 REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
+EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
+JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
+ERRORED = frozenset(f.value for f in JOB_FAILURES.values())  # reasons that mean dgrasp failed, not the grasp
 
 
-@dataclass(frozen=True)
-class GridPoint:
-    """One setting of a batch: the resolved spec and the grid assignments that made it."""
-
-    spec: ExperimentSpec
-    values: dict = field(default_factory=dict)
-
-    @property
-    def config_hash(self) -> str:
-        data = self.spec.model_dump(mode="json", exclude={"evaluate": {"trials"}})
-        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
-
-
-def grid_points(spec: ExperimentSpec, grid: Sequence[str]) -> list[GridPoint]:
-    """The cross product of `--grid KEY=V1,V2,...` options over `spec` (one point when there is no grid)."""
-    axes: list[tuple[str, list]] = []
-    for option in grid:
-        key, sep, raw = option.partition("=")
-        key = key.strip()
-        source = f"--grid {option}"
-        if not sep or not key or not raw.strip():
-            raise SpecError(source, key, "expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
-        if any(key == k for k, _ in axes):
-            raise SpecError(source, key, "given twice")
-        values = [parse_yaml(v, source) for v in raw.split(",")]
-        axes.append((key, values))
-    points = []
-    for combo in itertools.product(*(values for _, values in axes)):
-        assignments = {key: value for (key, _), value in zip(axes, combo, strict=True)}
-        text = [f"{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in assignments.items()]
-        source = "--grid " + " ".join(text) if text else "spec"
-        point = with_overrides(spec, text, source=source) if text else spec
-        check_optional_extras(point, source)
-        points.append(GridPoint(point, assignments))
-    return points
-
-
-def check_feasible(points: Sequence[GridPoint], workers: int | None = None) -> None:
+def check_feasible(points: Sequence[GridPoint], workers: int | None = None, source: str = "spec") -> None:
     """Before any trial runs: each point's path must come within the arm's reach. Raises SpecError."""
     distinct = {}
     for point in points:
@@ -78,17 +62,14 @@ def check_feasible(points: Sequence[GridPoint], workers: int | None = None) -> N
             raise RuntimeError(f"reach check failed: {result.error}\n{result.detail}")
         reachable, detail = result.value
         if not reachable:
-            where = " ".join(f"{k}={v}" for k, v in point.values.items())
-            raise SpecError("spec" if not where else f"--grid {where}", "path", detail)
+            where = point.label() if point.values else ""
+            raise SpecError(source if not where else f"--grid {where}", "path", detail)
 
 
 def _reach_job(spec_json: str) -> tuple[bool, str]:
     from dgrasp.sim.reach import path_reach
 
     return path_reach(ExperimentSpec.model_validate_json(spec_json))
-
-
-EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
 
 
 def _trial_job(spec_json: str, trial: int) -> dict:
@@ -98,18 +79,19 @@ def _trial_job(spec_json: str, trial: int) -> dict:
     return {"row": result.row(), "example": result.example}
 
 
-def _failed_row(point: GridPoint, trial: int, reason: str, detail: str) -> dict:
+def _failed_row(point: GridPoint, trial: int, reason: Failure, detail: str) -> dict:
+    """The trials.csv row of a trial whose job failed (dgrasp's failure, not the grasp's)."""
     from dgrasp.trial import TrialResult
 
     nan = float("nan")
-    fields = {name: nan for name in TrialResult.__dataclass_fields__}
+    fields = {name: nan for name in TrialResult.__dataclass_fields__ if name != "example"}
     fields.update(
         trial=trial,
         seed=point.spec.seed,
         path=point.spec.path.type,
         speed=point.spec.path.speed,
         success=False,
-        failure_reason=reason,
+        failure_reason=reason.value,
         observations=0,
         frames=0,
         frames_missed=0,
@@ -121,152 +103,10 @@ def _failed_row(point: GridPoint, trial: int, reason: str, detail: str) -> dict:
     return fields
 
 
-# -- the journal (trials.jsonl) -------------------------------------------------------------------------------
-
-
-def read_journal(path: Path) -> list[dict]:
-    """Finished trials from a journal; a truncated or corrupt last line is ignored."""
-    if not path.is_file():
-        return []
-    records = []
-    lines = path.read_bytes().split(b"\n")
-    for i, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:
-            if i < len(lines) - 2:
-                raise ValueError(f"{path}: line {i + 1} is corrupt (not the last line)") from None
-    return records
-
-
-class Journal:
-    def __init__(self, path: Path):
-        self.path = path
-        self._fh = None
-
-    def open(self) -> Journal:
-        if self.path.is_file():
-            data = self.path.read_bytes()
-            if data and not data.endswith(b"\n"):  # drop a truncated last line before appending
-                keep = data[: data.rfind(b"\n") + 1]
-                atomic_write_text(self.path, keep.decode())
-        self._fh = open(self.path, "a", encoding="utf-8")
-        return self
-
-    def append(self, record: dict) -> None:
-        self._fh.write(json.dumps(record, default=_json_default) + "\n")
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
-
-    def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
-
-
-# -- tables ---------------------------------------------------------------------------------------------------
-
-
-def trials_frame(records: list[dict], points: Sequence[GridPoint]) -> pd.DataFrame:
-    """trials.csv: one row per trial, sorted by setting (grid order) and trial; grid keys as leading columns."""
-    order = {p.config_hash: i for i, p in enumerate(points)}
-    grid_keys = list(points[0].values) if points else []
-    rows = []
-    for r in records:
-        if r["config"] not in order:
-            continue
-        rows.append({"point": order[r["config"]], **{k: r["grid"].get(k) for k in grid_keys}, **r["row"]})
-    if not rows:
-        return pd.DataFrame()
-    frame = pd.DataFrame(rows).drop_duplicates(["point", "trial"], keep="last")
-    frame = frame.sort_values(["point", "trial"], kind="stable").reset_index(drop=True)
-    return frame
-
-
-EXAMPLE_COLUMNS = ["point", "trial", "kind", "t", "x", "y", "feasible"]
-
-
-def examples_frame(records: list[dict], points: Sequence[GridPoint]) -> pd.DataFrame:
-    """examples.csv: the geometry of one trial per setting (for the top-down plot)."""
-    order = {p.config_hash: i for i, p in enumerate(points)}
-    rows = [
-        (order[r["config"]], r["trial"], *item)
-        for r in records
-        if r.get("example") and r["config"] in order
-        for item in r["example"]
-    ]
-    frame = pd.DataFrame(rows, columns=EXAMPLE_COLUMNS)
-    return frame.sort_values(["point", "trial"], kind="stable").reset_index(drop=True)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default)."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z**2 / n
-    centre = (p + z**2 / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def summary_frame(trials: pd.DataFrame, points: Sequence[GridPoint]) -> pd.DataFrame:
-    """summary.csv: one row per setting."""
-    rows = []
-    for i, point in enumerate(points):
-        t = trials[trials["point"] == i] if len(trials) else trials
-        n = len(t)
-        ok = t[t["success"].astype(bool)] if n else t
-        lo, hi = wilson_interval(len(ok), n)
-        failures = t.loc[~t["success"].astype(bool), "failure_reason"].value_counts() if n else pd.Series(dtype=int)
-        rows.append(
-            {
-                **point.values,
-                "path": point.spec.path.type,
-                "speed": point.spec.path.speed,
-                "direction": getattr(point.spec.path, "direction", np.nan),
-                "trials": n,
-                "successes": len(ok),
-                "success_rate": len(ok) / n if n else np.nan,
-                "success_low95": lo,
-                "success_high95": hi,
-                "grasp_time_mean": ok["grasp_time"].mean() if len(ok) else np.nan,
-                "grasp_time_std": ok["grasp_time"].std(ddof=1) if len(ok) > 1 else np.nan,
-                "pred_error_mean": t["pred_error"].mean() if n else np.nan,
-                "t_converged_mean": t["t_converged"].mean() if n else np.nan,
-                "sim_s_total": t["sim_s"].sum() if n else np.nan,
-                "wall_s_total": t["wall_s"].sum() if n else np.nan,
-                "failures": "; ".join(f"{k}: {v}" for k, v in failures.items()),
-                "config": point.config_hash,
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-# -- running --------------------------------------------------------------------------------------------------
-
-
-@dataclass
-class EvalResult:
-    trials: pd.DataFrame
-    summary: pd.DataFrame
-    interrupted: bool = False
-    resume_command: str = ""
-    wall_s: float = 0.0
-
-
 def run_batch(
     points: Sequence[GridPoint],
     trials: int,
-    journal: Journal | None = None,
+    journal: journal.Journal | None = None,
     done: set | None = None,
     workers: int | None = None,
     backend: str = "local",
@@ -275,46 +115,88 @@ def run_batch(
     on_record=None,
     timeout: float | None = None,
 ) -> list[dict]:
-    """Run every (point, trial) not in `done`; journal and return the new records."""
-    from dgrasp.sweep import tpose_table
-
-    for spec in {
-        p.spec.model_dump_json(include={"robot", "sim", "scene", "arm", "object", "planner"}): p.spec for p in points
-    }.values():
-        tpose_table(spec, workers=workers)
+    """Run every (point, trial) not in `done` ("config:trial" keys); journal and return the new records. The
+    t_pose tables are loaded (or built) first."""
+    preflight.prepare_tables(points, workers)
     done = done or set()
     jobs, where = [], {}
     for point in points:
         spec_json = point.spec.model_dump_json()
         for trial in range(trials):
             key = f"{point.config_hash}:{trial}"
-            if key in done:
-                continue
-            jobs.append(runner.Job(key, _trial_job, (spec_json, trial)))
-            where[key] = (point, trial)
+            if key not in done:
+                jobs.append(runner.Job(key, _trial_job, (spec_json, trial)))
+                where[key] = (point, trial)
     timeout = timeout or max(60.0, 5 * max(p.spec.sim.max_sim_s for p in points))
     records = []
     for result in runner.iter_jobs(jobs, workers, progress, timeout, backend, scheduler):
         point, trial = where[result.key]
-        example = None
-        if result.ok:
-            row, example = result.value["row"], result.value["example"]
-        else:
-            reason = (
-                "crash"
-                if result.error.startswith("crash")
-                else ("timeout" if result.error.startswith("timeout") else "error")
-            )
-            row = _failed_row(point, trial, reason, result.error)
-        record = {"config": point.config_hash, "trial": trial, "grid": point.values, "row": row}
-        if example:
-            record["example"] = example
+        record = _record(point, trial, result)
         if journal is not None:
             journal.append(record)
         records.append(record)
         if on_record is not None:
             on_record(record)
     return records
+
+
+def _record(point: GridPoint, trial: int, result: runner.JobResult) -> dict:
+    if result.ok:
+        row, example = result.value["row"], result.value["example"]
+    else:
+        reason = JOB_FAILURES.get(result.kind, Failure.ERROR)
+        row, example = _failed_row(point, trial, reason, result.error), None
+    record = {"config": point.config_hash, "trial": trial, "grid": point.values, "row": row}
+    if example:
+        record["example"] = example
+    return record
+
+
+# -- a batch into a run folder ----------------------------------------------------------------------------------
+
+
+@dataclass
+class EvalResult:
+    """What `evaluate` did: the tables, and whether it was interrupted or every trial it ran errored."""
+
+    trials: pd.DataFrame
+    summary: pd.DataFrame
+    interrupted: bool = False
+    resume_command: str = ""
+    wall_s: float = 0.0
+    ran: int = 0  # trials run by this invocation
+    errored: int = 0  # of which dgrasp failed (crash, wall_timeout, error)
+    first_error: str = ""
+
+    @property
+    def all_errored(self) -> bool:
+        return self.ran > 0 and self.errored == self.ran
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """How a batch runs: trials per setting, where, and what to do with a folder's finished trials."""
+
+    trials: int
+    workers: int | None = None
+    backend: str = "local"
+    scheduler: str | None = None
+    resume: bool = False
+    force: bool = False
+    argv: tuple[str, ...] = ()
+
+
+def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions, source: str = "spec"):
+    """Every check that writes nothing: output folder (and its lock), scheduler, cameras, table files and cache,
+    and what the folder's journal allows (refusals raise). Returns what a run would keep: a journal.Prepared."""
+    preflight.check_out_dir(out_dir)
+    check_free(out_dir)
+    preflight.check_scheduler(opts.backend, opts.scheduler)
+    for point in points:
+        preflight.check_camera(point.spec, source if not point.values else f"--grid {point.label()}")
+    preflight.check_tables(points)
+    configs = {p.config_hash for p in points}
+    return journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force, write=False)
 
 
 def run_to_folder(
@@ -327,78 +209,109 @@ def run_to_folder(
     scheduler: str | None = None,
     resume: bool = False,
     argv: Sequence[str] = (),
+    force: bool = False,
 ) -> EvalResult:
-    """The `evaluate` command: run the batch into DIR (trials.jsonl, trials.csv, summary.csv, spec.yaml, run.json)."""
-    start = time.perf_counter()
+    """The `evaluate` command: check, then run the batch into DIR (trials.jsonl, trials.csv, summary.csv,
+    examples.csv, spec.yaml, run.json). Raises InputError/SpecError (nothing written) for bad input."""
     out_dir = Path(out_dir)
-    journal_path = out_dir / "trials.jsonl"
-    previous = read_journal(journal_path) if resume else []
-    if not resume and journal_path.exists():
-        journal_path.unlink()
-    done = {f"{r['config']}:{r['trial']}" for r in previous}
-    user_log = os.environ.get("DGRASP_PYBULLET_LOG")
-    os.environ["DGRASP_PYBULLET_LOG"] = user_log or str(out_dir / "pybullet.log")
-    run = RunFolder(out_dir, "evaluate", spec, argv=list(argv)).start()
-    run.info.update(trials=trials, points=len(points), grid=[p.values for p in points] if points[0].values else [])
-    journal = Journal(journal_path).open()
-    all_records = list(previous)
-    last = [0.0]
+    opts = BatchOptions(trials, workers, backend, scheduler, resume, force, tuple(argv))
+    check_inputs(points, out_dir, opts)
+    preflight.prepare_tables(points, workers)
+    with locked_run(out_dir, argv), runner.sigterm_as_interrupt():
+        prepared = journal.prepare(out_dir, {p.config_hash for p in points}, trials, resume, force)
+        for text in prepared.notes:
+            note(text)
+        return _run_locked(spec, points, out_dir, opts, prepared.records)
 
-    def refresh(force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
+
+@dataclass
+class _Tables:
+    """The records of a run and the CSVs written from them (at most every REFRESH_S while running)."""
+
+    points: Sequence[GridPoint]
+    out_dir: Path
+    records: list[dict]
+    new: list[dict] = field(default_factory=list)
+    progress: object = None
+    _last: float = 0.0
+
+    def add(self, record: dict) -> None:
+        self.records.append(record)
+        self.new.append(record)
+        if self.progress is not None:
+            self.progress.record(record["row"]["success"] is True)
+        self.refresh()
+
+    def refresh(self, force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame] | None:
         now = time.perf_counter()
-        if not force and now - last[0] < REFRESH_S:
-            return None, None
-        last[0] = now
-        frame = trials_frame(all_records, points)
-        summary = summary_frame(frame, points)
-        atomic_write_csv(out_dir / "trials.csv", frame)
-        atomic_write_csv(out_dir / "summary.csv", summary)
-        atomic_write_csv(out_dir / "examples.csv", examples_frame(all_records, points))
+        if not force and now - self._last < REFRESH_S:
+            return None
+        self._last = now
+        frame = trials_frame(self.records, self.points)
+        summary = summary_frame(frame, self.points)
+        atomic_write_csv(self.out_dir / "trials.csv", frame)
+        atomic_write_csv(self.out_dir / "summary.csv", summary)
+        atomic_write_csv(self.out_dir / "examples.csv", examples_frame(self.records, self.points))
         return frame, summary
 
-    def on_record(record: dict) -> None:
-        all_records.append(record)
-        refresh()
 
+def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[dict]) -> EvalResult:
+    start = time.perf_counter()
+    resolved = with_overrides(spec, [f"evaluate.trials={opts.trials}"], source="--trials")
+    run = RunFolder(out_dir, "evaluate", resolved, argv=list(opts.argv)).start()
+    grid = [p.values for p in points] if points[0].values else []
+    run.info.update(trials=opts.trials, points=len(points), grid=grid, spec_hash=spec_hash(resolved))
+    run.info.update(settings=[p.config_hash for p in points], resumed=len(previous))
+    tables = _Tables(points, out_dir, list(previous))
+    tables.refresh(force=True)
+    done = {f"{r['config']}:{r['trial']}" for r in previous}
     interrupted = False
-    try:
-        with runner.rich_progress("trials", len(points) * trials - len(done)) as progress:
-            run_batch(points, trials, journal, done, workers, backend, scheduler, progress, on_record)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        journal.close()
-        if user_log is None:
-            os.environ.pop("DGRASP_PYBULLET_LOG", None)
-    frame, summary = refresh(force=True)
-    status = "interrupted" if interrupted else "ok"
-    run.finish(status, finished=len(frame))
+    with _pybullet_log(out_dir), journal.Journal(out_dir / journal.NAME) as writer:
+        try:
+            with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
+                tables.progress = progress
+                run_batch(
+                    points,
+                    opts.trials,
+                    writer,
+                    done,
+                    opts.workers,
+                    opts.backend,
+                    opts.scheduler,
+                    progress=progress,
+                    on_record=tables.add,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+    frame, summary = tables.refresh(force=True)
+    result = _result(frame, summary, tables.new, interrupted, opts)
+    result.wall_s = time.perf_counter() - start
+    if interrupted:
+        run.finish("interrupted", finished=len(frame))
+    elif result.all_errored:
+        run.finish("failed", finished=len(frame), error=f"every trial errored; the first: {result.first_error}")
+    else:
+        run.finish("ok", finished=len(frame))
+    return result
+
+
+def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptions) -> EvalResult:
+    errored = [r["row"] for r in new if r["row"]["failure_reason"] in ERRORED]
+    first = f"{errored[0]['failure_reason']}: {errored[0].get('detail', '')}" if errored else ""
+    argv = [a for a in opts.argv if a != "--force"]
     command = " ".join(shlex.quote(a) for a in argv)
     if interrupted and "--resume" not in argv:
         command += " --resume"
-    return EvalResult(frame, summary, interrupted, command, time.perf_counter() - start)
+    return EvalResult(frame, summary, interrupted, command, 0.0, len(new), len(errored), first)
 
 
-def summary_text(summary: pd.DataFrame) -> str:
-    """The summary table for stdout."""
-    cols = [
-        c
-        for c in summary.columns
-        if c
-        not in (
-            "config",
-            "sim_s_total",
-            "wall_s_total",
-            "success_low95",
-            "success_high95",
-            "t_converged_mean",
-            "direction",
-        )
-    ]
-    view = summary[cols].copy()
-    view.insert(
-        view.columns.get_loc("success_rate") + 1,
-        "95% CI",
-        [f"[{lo:.2f}, {hi:.2f}]" for lo, hi in zip(summary["success_low95"], summary["success_high95"], strict=True)],
-    )
-    return view.to_string(index=False, float_format=lambda v: f"{v:.3f}")
+@contextlib.contextmanager
+def _pybullet_log(out_dir: Path):
+    """PyBullet's console output goes to DIR/pybullet.log unless DGRASP_PYBULLET_LOG names another file."""
+    user_log = os.environ.get("DGRASP_PYBULLET_LOG")
+    os.environ["DGRASP_PYBULLET_LOG"] = user_log or str(out_dir / "pybullet.log")
+    try:
+        yield
+    finally:
+        if user_log is None:
+            os.environ.pop("DGRASP_PYBULLET_LOG", None)

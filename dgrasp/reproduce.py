@@ -62,7 +62,9 @@ def run_study(study: Study, workers: int | None) -> None:
     evaluate.check_feasible(points, workers)
     argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(RESULTS / study.out)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
-    result = evaluate.run_to_folder(spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv)
+    result = evaluate.run_to_folder(
+        spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv, force=True
+    )  # regenerate: start over
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_json
+from dgrasp.errors import note
+from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_json, atomic_write_text
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
 from dgrasp.timing import TPoseTable
 
@@ -139,7 +140,7 @@ def summary_text(frame: pd.DataFrame) -> str:
 
 
 def cache_dir() -> Path:
-    """Where auto-built t_pose tables are kept: $DGRASP_CACHE, else ~/.cache/dgrasp."""
+    """Where auto-built t_pose tables are kept: $DGRASP_CACHE (what --cache sets), else ~/.cache/dgrasp."""
     root = os.environ.get("DGRASP_CACHE")
     return Path(root) if root else Path.home() / ".cache" / "dgrasp"
 
@@ -148,19 +149,18 @@ def _key_hash(key: dict) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def cached_path(spec: ExperimentSpec) -> Path:
+    """The cache file of the auto-built t_pose table for `spec` (it may not exist yet)."""
+    return cache_dir() / "tpose" / f"tpose-{_key_hash(table_key(spec))}.csv"
+
+
 def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
     """Read a tpose.csv; if expected_key is given, the table's key (tpose.json beside it, or the spec.yaml of its
     run folder) must match it. Raises SpecError naming planner.tpose_table."""
     path = Path(path)
     if not path.is_file():
         raise SpecError(str(path), "planner.tpose_table", "no such t_pose table file")
-    try:
-        frame = pd.read_csv(path)
-        table = TPoseTable.from_points(
-            frame["y"], np.where(frame["reachable"].astype(bool), frame["t_pose_actual"], np.nan)
-        )
-    except (KeyError, ValueError, pd.errors.ParserError) as exc:
-        raise SpecError(str(path), "planner.tpose_table", f"not a tpose.csv ({exc})") from None
+    table = _read_table(path)
     if expected_key is not None:
         key = _read_key(path)
         if key is None:
@@ -174,10 +174,42 @@ def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
     return TPoseTable(table.y, table.t_pose, expected_key or {})
 
 
+def _read_table(path: Path) -> TPoseTable:
+    """The (y, t_pose) points of a tpose.csv, checked: numbers, distinct finite y, t_pose ≥ 0 where reachable."""
+
+    def bad(why: str) -> SpecError:
+        return SpecError(str(path), "planner.tpose_table", f"not a usable tpose.csv ({why})")
+
+    try:
+        frame = pd.read_csv(path)
+    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise bad(type(exc).__name__) from None
+    missing = [c for c in ("y", "reachable", "t_pose_actual") if c not in frame.columns]
+    if missing:
+        raise bad(f"no column {', '.join(missing)}")
+    reachable = frame["reachable"]
+    if reachable.dtype != bool and not (pd.api.types.is_integer_dtype(reachable) and reachable.isin([0, 1]).all()):
+        raise bad("reachable is not True/False")
+    y = pd.to_numeric(frame["y"], errors="coerce").to_numpy(dtype=float)
+    t = pd.to_numeric(frame["t_pose_actual"], errors="coerce").to_numpy(dtype=float)
+    t = np.where(reachable.to_numpy(dtype=bool), t, np.nan)
+    if len(y) < 2 or not np.isfinite(y).all() or len(np.unique(y)) != len(y):
+        raise bad("y must be at least 2 distinct numbers")
+    if np.any(t < 0) or not np.isfinite(t).any() or np.isinf(t).any():
+        raise bad("t_pose_actual must be ≥ 0 s where reachable, and some point reachable")
+    return TPoseTable.from_points(y, t)
+
+
 def _read_key(path: Path) -> dict | None:
     sidecar = path.with_suffix(".json")
     if sidecar.is_file():
-        return json.loads(sidecar.read_text())
+        try:
+            key = json.loads(sidecar.read_text())
+        except (ValueError, OSError, UnicodeDecodeError):
+            raise SpecError(str(sidecar), "planner.tpose_table", "not a valid tpose.json") from None
+        if not isinstance(key, dict):
+            raise SpecError(str(sidecar), "planner.tpose_table", "not a valid tpose.json")
+        return key
     spec_file = path.parent / "spec.yaml"
     if spec_file.is_file():
         return table_key(load_spec(spec_file))
@@ -185,18 +217,22 @@ def _read_key(path: Path) -> dict | None:
 
 
 def tpose_table(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPoseTable:
-    """The planner's t_pose table: the file named by planner.tpose_table (checked), or a cached auto-built one."""
+    """The planner's t_pose table: the file named by planner.tpose_table (checked), or a cached auto-built one
+    (a corrupt cache file is reported and built again)."""
     key = table_key(spec)
     if spec.planner.tpose_table != "auto":
         return load_table(Path(spec.planner.tpose_table), key)
-    path = cache_dir() / "tpose" / f"tpose-{_key_hash(key)}.csv"
+    path = cached_path(spec)
     if path.is_file():
-        return load_table(path, key)
+        try:
+            return load_table(path, key)
+        except SpecError as exc:
+            note(f"{path}: a corrupt cached t_pose table ({exc.message}); building it again")
     lo, hi = spec.scene.table_y
     y_start, y_end = min(AUTO_RANGE[0], hi), max(AUTO_RANGE[1], lo)
     ys = np.round(np.arange(y_start, y_end - AUTO_STEP / 2, -AUTO_STEP), 6)
     frame = run_sweep(spec, ys, workers=workers, progress=progress)
     atomic_write_csv(path, frame)
     atomic_write_json(path.with_suffix(".json"), key)
-    (path.parent / f"tpose-{_key_hash(key)}.spec.yaml").write_text(spec_to_yaml(spec))
+    atomic_write_text(path.parent / f"tpose-{_key_hash(key)}.spec.yaml", spec_to_yaml(spec))
     return load_table(path, key)

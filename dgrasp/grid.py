@@ -1,0 +1,139 @@
+"""`--grid KEY=V1,V2,...`: the settings of one batch, the cross product of every grid option over a spec.
+
+Values are YAML, separated by commas, or by semicolons when any is given (a comma inside [...] or {...} belongs
+to the value): `predictor.degree=[0,1];[1,1]` and `predictor.degree=[0,1],[1,1]` are the same two values. A grid
+over `path.type` switches the path model: the path keys the new type does not have are dropped, the rest kept.
+Two values that are equal (0.2 and 2e-1), or two points that resolve to the same setting, are an error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from dgrasp.spec import PATH_MODELS, ExperimentSpec, SpecError, apply_override, parse_yaml, validate_spec
+from dgrasp.spec import check_optional_extras as _check_extras
+
+NOT_GRID_KEYS = {"evaluate.trials": "use --trials to set the trials per setting"}
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One setting of a batch: the resolved spec and the grid assignments that made it."""
+
+    spec: ExperimentSpec
+    values: dict = field(default_factory=dict)
+
+    @property
+    def config_hash(self) -> str:
+        """The setting's identity: a hash of its resolved spec, evaluate.trials excluded."""
+        return spec_hash(self.spec)
+
+    def label(self) -> str:
+        return " ".join(f"{k}={_text(v)}" for k, v in self.values.items()) or "(the spec as given)"
+
+
+def spec_hash(spec: ExperimentSpec) -> str:
+    """12 hex digits of the SHA-256 of the resolved spec (evaluate.trials excluded: it does not change a trial)."""
+    data = spec.model_dump(mode="json", exclude={"evaluate": {"trials"}})
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def split_values(raw: str) -> list[str]:
+    """Split a grid value list at top-level separators (';' if any, else ','), not inside brackets or quotes."""
+    depth, quote, parts, current = 0, "", [], []
+    sep = ";" if _has_top_level(raw, ";") else ","
+    for ch in raw:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == sep and depth == 0:
+            parts.append("".join(current))
+            current = []
+            continue
+        current.append(ch)
+    parts.append("".join(current))
+    return parts
+
+
+def _has_top_level(raw: str, sep: str) -> bool:
+    depth = 0
+    for ch in raw:
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == sep and depth == 0:
+            return True
+    return False
+
+
+def parse_axis(option: str, seen: Sequence[str]) -> tuple[str, list]:
+    """One `--grid KEY=V1,V2,...` option as (key, values). Raises SpecError naming the option."""
+    key, sep, raw = option.partition("=")
+    key, source = key.strip(), f"--grid {option}"
+    if not sep or not key or not raw.strip():
+        raise SpecError(source, key, "expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
+    if key in NOT_GRID_KEYS:
+        raise SpecError(source, key, f"cannot be a grid key; {NOT_GRID_KEYS[key]}")
+    if key in seen:
+        raise SpecError(source, key, "given twice")
+    texts = split_values(raw)
+    if any(not t.strip() for t in texts):
+        raise SpecError(source, key, "an empty value; expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
+    values = [parse_yaml(t, source) for t in texts]
+    for i, value in enumerate(values):
+        for j in range(i):
+            if _same(values[j], value):
+                raise SpecError(source, key, f"{texts[j].strip()} and {texts[i].strip()} are the same value")
+    return key, values
+
+
+def _same(a, b) -> bool:
+    return (type(a) is type(b) and a == b) or (_number(a) and _number(b) and float(a) == float(b))
+
+
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _text(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value)
+
+
+def grid_points(spec: ExperimentSpec, grid: Sequence[str]) -> list[GridPoint]:
+    """The cross product of `--grid` options over `spec` (one point when there is no grid), each validated."""
+    axes: list[tuple[str, list]] = []
+    for option in grid:
+        axes.append(parse_axis(option, [k for k, _ in axes]))
+    points, seen = [], {}
+    for combo in itertools.product(*(values for _, values in axes)):
+        values = {key: value for (key, _), value in zip(axes, combo, strict=True)}
+        point = GridPoint(point_spec(spec, values), values)
+        if point.config_hash in seen:
+            raise SpecError("--grid", "", f"{seen[point.config_hash].label()} and {point.label()} are the same setting")
+        seen[point.config_hash] = point
+        points.append(point)
+    return points
+
+
+def point_spec(spec: ExperimentSpec, values: dict) -> ExperimentSpec:
+    """`spec` with grid assignments applied (a path.type value switches the path model) and validated."""
+    if not values:
+        return spec
+    source = "--grid " + " ".join(f"{k}={_text(v)}" for k, v in values.items())
+    data = json.loads(spec.model_dump_json(exclude_unset=True))
+    new_type = values.get("path.type")
+    if isinstance(new_type, str) and new_type in PATH_MODELS and new_type != spec.path.type:
+        keep = PATH_MODELS[new_type].model_fields
+        data["path"] = {**{k: v for k, v in data.get("path", {}).items() if k in keep}, "type": new_type}
+    for key, value in values.items():
+        data = apply_override(data, f"{key}={_text(value)}")
+    point = validate_spec(data, source)
+    _check_extras(point, source)
+    return point
