@@ -157,20 +157,25 @@ def locked_run(path: str | Path, argv: Sequence[str] = ()) -> Iterator[RunLock]:
             settle(Path(path), "interrupted")
             raise
         except Exception as exc:
-            settle(Path(path), "failed", exc)
+            if settle(Path(path), "failed", exc):
+                exc.run_folder = str(path)  # where the CLI says the traceback is
             raise
 
 
-def settle(path: Path, status: str, exc: BaseException | None = None) -> None:
-    """Set the status of run.json in `path` if this process wrote it and it still says `running`."""
+def settle(path: Path, status: str, exc: BaseException | None = None) -> bool:
+    """Set the status of run.json in `path` if this process wrote it and it still says `running`; True if set."""
     info_path = path / "run.json"
     try:
         info = json.loads(info_path.read_text())
     except (OSError, ValueError):
-        return
+        return False
     if info.get("status") != "running" or info.get("pid") != os.getpid():
-        return
+        return False
     info.update(status=status, end=_now())
     if exc is not None:
         info.update(error=one_line(exc), traceback="".join(traceback.format_exception(exc)))
-    atomic_write_json(info_path, info)
+    try:
+        atomic_write_json(info_path, info)
+    except OSError:
+        return False
+    return True

@@ -1,4 +1,6 @@
 import json
+import os
+import stat
 
 import pandas as pd
 import pytest
@@ -50,3 +52,37 @@ def test_run_folder_writes_spec_and_provenance(tmp_path):
     run.finish("ok", trials=3)
     info = json.loads((run.path / "run.json").read_text())
     assert info["status"] == "ok" and info["end"] and info["trials"] == 3
+
+
+@pytest.mark.parametrize(("umask", "mode"), [(0o022, 0o644), (0o002, 0o664), (0o077, 0o600)])
+def test_atomic_writes_get_the_usual_mode_not_mkstemps_0600(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        atomic_write_text(tmp_path / "tpose.csv", "y\n")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "tpose.csv").stat().st_mode) == mode
+
+
+def test_a_run_that_fails_ends_failed_with_the_reason(tmp_path):
+    with pytest.raises(OSError), results.locked_run(tmp_path / "run", ["dgrasp", "evaluate"]):
+        RunFolder(tmp_path / "run", "evaluate", ExperimentSpec()).start()
+        raise OSError("disk full")
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["status"] == "failed" and info["error"] == "OSError: disk full" and "Traceback" in info["traceback"]
+    assert info["end"] and not (tmp_path / "run" / "run.lock").exists()
+
+
+def test_an_interrupted_run_ends_interrupted(tmp_path):
+    with pytest.raises(KeyboardInterrupt), results.locked_run(tmp_path):
+        RunFolder(tmp_path, "evaluate", ExperimentSpec()).start()
+        raise KeyboardInterrupt
+    assert json.loads((tmp_path / "run.json").read_text())["status"] == "interrupted"
+
+
+def test_a_failure_before_start_leaves_an_earlier_run_json_alone(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps({"status": "running", "pid": 1}))
+    before = (tmp_path / "run.json").read_text()
+    with pytest.raises(ValueError), results.locked_run(tmp_path):
+        raise ValueError("bad input found under the lock")
+    assert (tmp_path / "run.json").read_text() == before

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import reprlib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -117,7 +118,7 @@ def _spec_error(exc: ValidationError, source: str, data: Any) -> SpecError:
     if err["type"] == "extra_forbidden":
         msg = "unknown key" + _allowed_keys(loc, data)
     elif err["type"] == "union_tag_invalid":
-        msg = f"unknown path type {err['input'].get('type')!r}; allowed: {', '.join(tuple(PATH_MODELS))}"
+        msg = f"unknown path type {_short(err['input'].get('type'))}; allowed: {', '.join(tuple(PATH_MODELS))}"
         key = "path.type"
     elif err["type"] == "value_error":
         msg = msg.removeprefix("Value error, ")
@@ -125,8 +126,17 @@ def _spec_error(exc: ValidationError, source: str, data: Any) -> SpecError:
         if colon and re.fullmatch(r"[a-z_]+(\.[a-z_]+)+", head):
             key, msg = head, rest
     elif "input" in err and not isinstance(err["input"], dict | list):
-        msg = f"{msg} (got {err['input']!r})"
+        msg = f"{msg} (got {_short(err['input'])})"
     return SpecError(source, key, msg)
+
+
+def _short(value: Any) -> str:
+    """A bounded repr for messages (an alias bomb or a long string stays one short line)."""
+    return _REPR.repr(value)
+
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 80
 
 
 def _allowed_keys(loc: list[str], data: Any) -> str:

@@ -7,6 +7,7 @@ person writes them (`start_angle`) and radians per second for angular rates (`om
 
 from __future__ import annotations
 
+import reprlib
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
@@ -131,7 +132,8 @@ class PredictorSpec(Section):
             return value
         if isinstance(value, list | tuple) and len(value) == 2 and all(ok(v) for v in value):
             return (value[0], value[1])
-        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {value!r}")
+        shown = reprlib.repr(value)  # short even for an alias bomb
+        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {shown}")
 
 
 class PlannerSpec(Section):

@@ -48,10 +48,13 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _c
 
 
 MAX_DEPTH = 12  # nesting of mappings and lists; a spec needs 3
+MAX_FLOW_DEPTH = 64  # brackets deeper than this are refused before parsing (PyYAML is quadratic in them)
 
 
 def parse_yaml(text: str, source: str) -> Any:
     """Parse YAML text strictly; raise SpecError naming `source` and the line (or the nesting, if too deep)."""
+    if _flow_depth(text) > MAX_FLOW_DEPTH:
+        raise SpecError(source, "", f"nested too deeply (a spec has at most {MAX_DEPTH} levels)")
     try:
         data = yaml.load(text, Loader=_StrictLoader)
     except RecursionError:
@@ -66,6 +69,23 @@ def parse_yaml(text: str, source: str) -> Any:
         raise SpecError(source, "", f"{where}not valid YAML ({problem})") from None
     _height(data, source, 0, {}, set())
     return data
+
+
+def _flow_depth(text: str) -> int:
+    """The deepest nesting of [ and { outside quotes (a quick upper bound, before the parser sees the text)."""
+    depth = deepest = 0
+    quote = ""
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
 
 
 def _height(node: Any, source: str, depth: int, memo: dict[int, int], active: set[int]) -> int:

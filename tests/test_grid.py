@@ -1,0 +1,64 @@
+"""`--grid`: value lists (with list values), equal values and equal settings refused, path.type switches."""
+
+import pytest
+
+from dgrasp import grid
+from dgrasp.grid import grid_points, split_values
+from dgrasp.spec import SpecError, load_spec
+from tests.conftest import EXPERIMENTS
+
+SMOKE = load_spec(EXPERIMENTS / "smoke.yaml")
+
+
+@pytest.mark.parametrize(
+    ("raw", "parts"),
+    [
+        ("0.1,0.2", ["0.1", "0.2"]),
+        ("[0,1];[1,1]", ["[0,1]", "[1,1]"]),
+        ("[0,1],[1,1]", ["[0,1]", "[1,1]"]),
+        ("'a,b',c", ["'a,b'", "c"]),
+        ("{x: 1, y: 2};3", ["{x: 1, y: 2}", "3"]),
+    ],
+)
+def test_values_split_at_top_level_separators(raw, parts):
+    assert split_values(raw) == parts
+
+
+@pytest.mark.parametrize("option", ["predictor.degree=[0,1];[1,1]", "predictor.degree=[0,1],[1,1]"])
+def test_list_values(option):
+    points = grid_points(SMOKE, [option])
+    assert [p.spec.predictor.degree for p in points] == [(0, 1), (1, 1)]
+    assert [p.values for p in points] == [{"predictor.degree": [0, 1]}, {"predictor.degree": [1, 1]}]
+
+
+@pytest.mark.parametrize("values", ["0.2,0.2", "0.2,2e-1", "1,1.0", "[0,1];[0,1]"])
+def test_equal_values_are_refused(values):
+    key = "predictor.degree" if "[" in values else "path.speed"
+    with pytest.raises(SpecError, match="are the same value"):
+        grid_points(SMOKE, [f"{key}={values}"])
+
+
+def test_points_that_resolve_to_the_same_setting_are_refused(monkeypatch):
+    """The backstop behind the value check: two points whose resolved specs are equal (one row, trials run twice)."""
+    monkeypatch.setattr(grid, "_same", lambda a, b: False)
+    with pytest.raises(SpecError, match=r"path\.speed=0\.2 and path\.speed=0\.2 are the same setting"):
+        grid_points(SMOKE, ["path.speed=0.2,2e-1"])
+
+
+def test_the_trials_per_setting_is_not_a_grid_key():
+    with pytest.raises(SpecError, match=r"evaluate\.trials: cannot be a grid key; use --trials"):
+        grid_points(SMOKE, ["evaluate.trials=1,2"])
+
+
+def test_a_grid_over_path_type_switches_the_path_model():
+    points = grid_points(SMOKE, ["path.type=linear,sinusoidal,circular"])
+    assert [p.spec.path.type for p in points] == ["linear", "sinusoidal", "circular"]
+    assert points[1].spec.path.start_distance == SMOKE.path.start_distance  # shared keys are kept
+    assert points[2].spec.path.speed == SMOKE.path.speed
+    assert len({p.config_hash for p in points}) == 3
+
+
+@pytest.mark.parametrize("option", ["path.speed", "path.speed=", "path.speed=0.1,,0.2", "=0.1"])
+def test_malformed_grid_options(option):
+    with pytest.raises(SpecError):
+        grid_points(SMOKE, [option])

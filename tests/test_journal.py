@@ -1,0 +1,115 @@
+"""The journal's checks, line by line: what --resume accepts, what it refuses (naming the line), what --force drops,
+and what a plain rerun refuses to destroy. The CLI-level cases with real runs are in test_safety.py."""
+
+import json
+
+import pytest
+
+from dgrasp import journal
+from dgrasp.journal import JournalError
+
+A, B = "aaaaaaaaaaaa", "bbbbbbbbbbbb"
+
+
+def record(trial, config=A, success=True, reason=""):
+    row = {"trial": trial, "seed": 7, "path": "linear", "speed": 0.2, "success": success, "failure_reason": reason}
+    return {"config": config, "trial": trial, "grid": {}, "row": row}
+
+
+def write(folder, *lines, end="\n"):
+    text = "\n".join(json.dumps(x) if isinstance(x, dict) else x for x in lines)
+    (folder / journal.NAME).write_text(text + end)
+    return folder / journal.NAME
+
+
+def test_a_good_journal_is_kept_whole(tmp_path):
+    write(tmp_path, record(0), record(1, success=False, reason="missed"), record(0, config=B))
+    prepared = journal.prepare(tmp_path, {A, B}, 3, resume=True, force=False)
+    assert [(r["config"], r["trial"]) for r in prepared.records] == [(A, 0), (A, 1), (B, 0)]
+    assert prepared.notes == []
+
+
+def test_an_unfinished_last_line_is_dropped_and_reported(tmp_path):
+    path = write(tmp_path, record(0), json.dumps(record(1))[:30], end="")
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
+    assert [r["trial"] for r in prepared.records] == [0]
+    assert "line 2" in prepared.notes[0] and "unfinished" in prepared.notes[0]
+    assert path.read_text() == json.dumps(record(0)) + "\n"
+
+
+DAMAGE = {
+    "corrupt line in the middle": ([record(0), '{"config": "aaaa', record(2)], 2, "not valid JSON"),
+    "a complete but corrupt last line": ([record(0), record(1), "}{"], 3, "not valid JSON"),
+    "not an object": ([record(0), "[1, 2]"], 2, "not a JSON object"),
+    "missing row": ([{"config": A, "trial": 0, "grid": {}}], 1, "missing row"),
+    "missing success": ([{**record(0), "row": {"trial": 0, "failure_reason": ""}}], 1, "missing row.success"),
+    "trial as a string": ([{**record(0), "trial": "0"}], 1, "trial is str"),
+    "trial as a bool": ([{**record(0), "trial": True, "row": {**record(0)["row"], "trial": True}}], 1, "expected int"),
+    "success as a string": ([{**record(0), "row": {**record(0)["row"], "success": "yes"}}], 1, "row.success is str"),
+    "success with a failure reason": ([record(0, reason="missed")], 1, "a success with failure_reason"),
+    "failure with no reason": ([record(0, success=False, reason="")], 1, "not one of dgrasp's reasons"),
+    "row of another trial": ([{**record(0), "row": record(1)["row"]}], 1, "differs from trial 0"),
+    "negative trial": ([record(-1)], 1, "outside 0..2"),
+    "duplicate": ([record(0), record(1), record(0)], 3, "again (first at line 1)"),
+    "another spec": ([record(0), record(1, config=B)], 2, "another spec"),
+}
+
+
+@pytest.mark.parametrize("case", DAMAGE)
+def test_a_damaged_journal_is_refused_naming_the_line(tmp_path, case):
+    lines, number, fragment = DAMAGE[case]
+    path = write(tmp_path, *lines)
+    before = path.read_bytes()
+    with pytest.raises(JournalError) as err:
+        journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
+    message = str(err.value)
+    assert f"line {number}:" in message and fragment in message and "\n" not in message
+    assert path.read_bytes() == before
+
+
+def test_a_malformed_success_is_never_counted(tmp_path):
+    write(tmp_path, record(0), {**record(1), "row": {**record(1)["row"], "success": "true"}})
+    s = journal.scan(tmp_path / journal.NAME, {A}, 3)
+    assert [r["trial"] for r in s.records] == [0]
+    assert [p.line for p in s.problems] == [2]
+
+
+def test_trials_smaller_than_on_disk_is_an_error_that_names_the_count(tmp_path):
+    write(tmp_path, *(record(i) for i in range(25)))
+    with pytest.raises(JournalError, match=r"line 21: trial 20: the journal holds 25 trials per setting.*--trials 25"):
+        journal.prepare(tmp_path, {A}, 20, resume=True, force=False)
+
+
+def test_force_drops_bad_lines_and_keeps_the_old_journal(tmp_path):
+    path = write(tmp_path, record(0), "garbage", record(1, config=B), record(2))
+    before = path.read_text()
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=True)
+    assert [r["trial"] for r in prepared.records] == [0, 2]
+    assert (tmp_path / journal.BACKUP).read_text() == before
+    assert [json.loads(x)["trial"] for x in path.read_text().splitlines()] == [0, 2]
+    assert "dropped 2 bad lines" in prepared.notes[0]
+
+
+def test_a_plain_rerun_refuses_to_destroy_finished_trials(tmp_path):
+    path = write(tmp_path, record(0), record(1))
+    with pytest.raises(JournalError, match=r"^2 finished trials in .*; --resume to continue, --force to start over$"):
+        journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    assert path.is_file()
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=False, force=True)
+    assert prepared.records == [] and not path.exists() and (tmp_path / journal.BACKUP).is_file()
+
+
+def test_a_folder_with_only_trials_csv_is_protected_too(tmp_path):
+    (tmp_path / "trials.csv").write_text("trial,success\n0,True\n1,False\n")
+    with pytest.raises(JournalError, match="2 finished trials"):
+        journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    with pytest.raises(JournalError, match="no journal"):
+        journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
+
+
+def test_a_dry_look_changes_nothing(tmp_path):
+    path = write(tmp_path, record(0), "garbage", record(1), json.dumps(record(2))[:9], end="")
+    before = path.read_bytes()
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=True, write=False)
+    assert [r["trial"] for r in prepared.records] == [0, 1]
+    assert path.read_bytes() == before and not (tmp_path / journal.BACKUP).exists()
