@@ -283,6 +283,8 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
                 )
         except KeyboardInterrupt:
             interrupted = True
+    # The journal is the truth: a signal between a journal append and its table update must not drop a trial.
+    tables.records = list(journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records)
     frame, summary = tables.refresh(force=True)
     result = _result(frame, summary, tables.new, interrupted, opts)
     result.wall_s = time.perf_counter() - start
@@ -299,6 +301,8 @@ def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptio
     errored = [r["row"] for r in new if r["row"]["failure_reason"] in ERRORED]
     first = f"{errored[0]['failure_reason']}: {errored[0].get('detail', '')}" if errored else ""
     argv = [a for a in opts.argv if a != "--force"]
+    if argv and Path(argv[0]).name == "__main__.py":  # `python -m dgrasp`
+        argv = ["python", "-m", "dgrasp", *argv[1:]]
     command = " ".join(shlex.quote(a) for a in argv)
     if interrupted and "--resume" not in argv:
         command += " --resume"

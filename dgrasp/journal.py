@@ -128,8 +128,8 @@ def error(s: Scan, trials: int) -> JournalError:
     if beyond:
         first = next(p for p in s.problems if p.kind == "range")
         return JournalError(
-            f"{s.path}: line {first.line}: trial {first.trial}: the journal holds {max(beyond) + 1} trials per "
-            f"setting, more than --trials {trials}; resume with --trials {max(beyond) + 1} or more{more}"
+            f"{s.path}: line {first.line}: trial {first.trial} is outside 0..{trials - 1} (--trials {trials}); "
+            f"the journal holds trials up to {max(beyond)}: resume with --trials {max(beyond) + 1} or more{more}"
         )
     first = s.problems[0]
     fix = (

@@ -61,10 +61,9 @@ THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def _worker_init() -> None:
-    """In each worker: one thread per process, and SIGTERM ends the worker (the parent turns it into Ctrl-C)."""
+    """In each worker: one thread per process (pebble's workers already end on SIGTERM and ignore SIGINT)."""
     for name in THREAD_VARS:
         os.environ.setdefault(name, "1")
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 @contextlib.contextmanager
@@ -227,7 +226,7 @@ class _RichProgress:
         self.successes += bool(success)
         self.recorded += 1
         if self._progress is not None:
-            self._progress.update(self._task, successes=f"{self.successes}/{self.recorded} ok")
+            self._progress.update(self._task, successes=f"{self.successes} succeeded")
 
 
 def show_progress() -> bool:

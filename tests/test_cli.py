@@ -1,8 +1,10 @@
 """The command line: exit codes, one-line errors, nothing written on bad input."""
 
 import os
+import shutil
 import socket
 import time
+from pathlib import Path
 
 import pytest
 from typer.main import get_command
@@ -10,7 +12,8 @@ from typer.testing import CliRunner
 
 from dgrasp import preflight
 from dgrasp.cli import app
-from tests.conftest import EXPERIMENTS
+from dgrasp.runlock import RunLock
+from tests.conftest import EXPERIMENTS, ROOT
 
 runner = CliRunner()
 SMOKE = str(EXPERIMENTS / "smoke.yaml")
@@ -257,3 +260,33 @@ def test_unwritable_outputs_are_refused_before_anything_runs(tmp_path, monkeypat
 
 def test_plot_of_several_folders_needs_an_out(tmp_path):
     assert_bad_input(runner.invoke(app, ["plot", str(tmp_path), str(tmp_path)]), "--out")
+
+
+@pytest.mark.parametrize("command", ["evaluate", "sweep-tpose", "trace"])
+def test_a_run_folder_held_by_another_run_is_refused(tmp_path, command):
+    out = tmp_path / "run"
+    with RunLock(out, "dgrasp evaluate other.yaml"):
+        before = sorted(p.name for p in out.iterdir())
+        spec = SMOKE if command != "sweep-tpose" else str(EXPERIMENTS / "tpose.yaml")
+        result = runner.invoke(app, [command, spec, "--out", str(out)])
+        assert_bad_input(result, f"{out}: in use by another dgrasp run (pid {os.getpid()}", "other.yaml")
+        assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_plot_without_out_writes_next_to_its_run_folder(tmp_path, monkeypatch):
+    from dgrasp import plots
+
+    run = shutil.copytree(ROOT / "results" / "tpose", tmp_path / "runs" / "tpose")
+    drawn = []
+
+    def plot_all(sources, out_dir):  # the routing is under test here; test_plots.py draws for real
+        drawn.append(Path(out_dir))
+        return [Path(out_dir) / "fig4_tpose.png"]
+
+    monkeypatch.setattr(plots, "plot_all", plot_all)
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    result = runner.invoke(app, ["plot", str(run)])
+    assert result.exit_code == 0, result.output
+    assert drawn == [run / "figures"] and os.listdir(work) == []

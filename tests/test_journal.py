@@ -76,7 +76,7 @@ def test_a_malformed_success_is_never_counted(tmp_path):
 
 def test_trials_smaller_than_on_disk_is_an_error_that_names_the_count(tmp_path):
     write(tmp_path, *(record(i) for i in range(25)))
-    with pytest.raises(JournalError, match=r"line 21: trial 20: the journal holds 25 trials per setting.*--trials 25"):
+    with pytest.raises(JournalError, match=r"line 21: trial 20 is outside 0..19 \(--trials 20\).* --trials 25 or more"):
         journal.prepare(tmp_path, {A}, 20, resume=True, force=False)
 
 

@@ -104,7 +104,7 @@ def test_the_bar_counts_successes(monkeypatch, capsys):
             bar.record(ok)
     assert (bar.successes, bar.recorded) == (2, 3)
     err = capsys.readouterr().err
-    assert "3/3" in err and "2/3 ok" in err
+    assert "3/3" in err and "2 succeeded" in err
 
 
 def test_sigterm_becomes_keyboard_interrupt_and_is_restored():

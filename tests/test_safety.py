@@ -1,0 +1,373 @@
+"""Run folders nothing can corrupt, end to end: the lock between two real processes, SIGTERM, refusing to destroy
+finished trials, hand-damaged journals on --resume, errors after the folder exists, tables and cache checked first,
+and every trial erroring. Each case runs `dgrasp evaluate` for real on experiments/smoke.yaml (1–3 trials)."""
+
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from dgrasp import evaluate, results, sweep
+from dgrasp.cli import app
+from dgrasp.failures import Failure
+from dgrasp.spec import load_spec
+from dgrasp.trial import WALL_CLOCK_COLUMNS
+from tests.conftest import EXPERIMENTS
+
+pytestmark = pytest.mark.sim
+runner = CliRunner()
+SMOKE = str(EXPERIMENTS / "smoke.yaml")
+DGRASP = [sys.executable, "-m", "dgrasp"]
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def one_line(result, code=2):
+    assert result.exit_code == code, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.output, result.stderr
+    return lines[0]
+
+
+def snapshot(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished run folder of smoke.yaml: 3 trials, their journal, the CSVs, spec.yaml and run.json."""
+    out = tmp_path_factory.mktemp("finished") / "run"
+    result = invoke("evaluate", SMOKE, "--out", out, "--workers", "1")
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.fixture
+def copy(finished, tmp_path):
+    return shutil.copytree(finished, tmp_path / "run")
+
+
+def quiet_env():
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "DGRASP_PROGRESS")}
+    return {**env, "TERM": "xterm"}
+
+
+def test_a_second_run_is_refused_naming_the_holder_and_sigterm_interrupts_the_first(finished, tmp_path):
+    """Two real processes into one --out: B is refused (exit 2, one line naming A's pid) while A runs; SIGTERM then
+    stops A like Ctrl-C (exit 130, run.json interrupted, the lock released) with only A's trials in the folder."""
+    out = tmp_path / "run"
+    a = subprocess.Popen(
+        [*DGRASP, "evaluate", SMOKE, "--trials", "12", "--workers", "1", "--out", str(out)],
+        env=quiet_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    journal = out / "trials.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not journal.exists() or not journal.read_text().strip()):
+        time.sleep(0.05)
+    b = subprocess.run(
+        [*DGRASP, "evaluate", SMOKE, "--trials", "1", "--set", "seed=8", "--out", str(out)],
+        env=quiet_env(),
+        capture_output=True,
+        text=True,
+    )
+    a.send_signal(signal.SIGTERM)
+    _, a_err = a.communicate(timeout=60)
+    assert b.returncode == 2, b.stderr
+    lines = b.stderr.strip().splitlines()
+    assert len(lines) == 1 and "in use by another dgrasp run" in lines[0]
+    assert f"pid {a.pid} on {socket.gethostname()}" in lines[0]
+    assert a.returncode == 130, a_err
+    assert "--resume" in a_err and "ETA" not in a_err  # no progress bar into a pipe
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "interrupted" and info["pid"] == a.pid
+    assert not (out / "run.lock").exists()
+    records = [json.loads(x) for x in journal.read_text().splitlines()]
+    assert 1 <= len(records) < 12 and {r["config"] for r in records} == set(info["settings"])
+    assert len(pd.read_csv(out / "trials.csv")) == len(records)
+
+
+def test_a_stale_lock_of_a_dead_process_is_reported_and_taken_over(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)
+    out = tmp_path / "run"
+    out.mkdir()
+    lock = {"pid": pid, "host": socket.gethostname(), "command": "dgrasp evaluate old", "since": "2026-01-01"}
+    (out / "run.lock").write_text(json.dumps(lock))
+    result = invoke("evaluate", SMOKE, "--trials", "1", "--workers", "1", "--out", out)
+    assert result.exit_code == 0, result.output
+    assert f"stale lock of pid {pid} on {socket.gethostname()}" in result.stderr and "taken over" in result.stderr
+    assert not (out / "run.lock").exists()
+    assert json.loads((out / "run.json").read_text())["status"] == "ok"
+
+
+def test_a_plain_rerun_is_refused_and_force_starts_over(copy):
+    before = snapshot(copy)
+    line = one_line(invoke("evaluate", SMOKE, "--out", copy, "--workers", "1"))
+    assert line == f"3 finished trials in {copy}; --resume to continue, --force to start over"
+    assert snapshot(copy) == before
+    result = invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", "--trials", "1", "--force")
+    assert result.exit_code == 0, result.output
+    assert (copy / "trials.jsonl.bak").read_bytes() == before["trials.jsonl"]
+    assert len((copy / "trials.jsonl").read_text().splitlines()) == 1
+    assert len(pd.read_csv(copy / "trials.csv")) == 1
+    assert load_spec(copy / "spec.yaml").evaluate.trials == 1  # spec.yaml records the trials actually run
+
+
+def _lines(folder):
+    return (folder / "trials.jsonl").read_text().splitlines()
+
+
+def _cut_middle(folder):
+    lines = _lines(folder)
+    lines[1] = lines[1][: len(lines[1]) // 2]
+    (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+
+
+def _string_success(folder):
+    lines = _lines(folder)
+    lines[2] = lines[2].replace('"success": true', '"success": "yes"').replace('"success": false', '"success": "no"')
+    (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+
+
+def _duplicate(folder):
+    (folder / "trials.jsonl").write_text("\n".join([*_lines(folder), _lines(folder)[0]]) + "\n")
+
+
+def _index_out_of_range(folder):
+    lines = _lines(folder)
+    lines[1] = lines[1].replace('"trial": 1', '"trial": 7')
+    (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+
+
+def _missing_row(folder):
+    lines = _lines(folder)
+    record = json.loads(lines[0])
+    del record["row"]["failure_reason"]
+    lines[0] = json.dumps(record)
+    (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+
+
+DAMAGED = {
+    "a line cut in the middle": (_cut_middle, [], "line 2: not valid JSON"),
+    "success as a string": (_string_success, [], "line 3: row.success is str"),
+    "a missing field": (_missing_row, [], "line 1: missing row.failure_reason"),
+    "a duplicate": (_duplicate, [], "line 4: trial 0 of setting"),
+    "an index outside 0..N-1": (_index_out_of_range, [], "line 2: trial 7 is outside 0..2"),
+    "--trials smaller than on disk": (
+        None,
+        ["--trials", "2"],
+        "line 3: trial 2 is outside 0..1 (--trials 2); the "
+        "journal holds trials up to 2: resume with --trials 3 or more",
+    ),
+    "another spec": (None, ["--set", "seed=8"], "line 1: a trial of another spec"),
+}
+
+
+@pytest.mark.parametrize("case", DAMAGED)
+def test_a_hand_damaged_journal_is_refused_on_resume_and_left_as_it_was(copy, case):
+    damage, extra, fragment = DAMAGED[case]
+    if damage is not None:
+        damage(copy)
+    before = snapshot(copy)
+    line = one_line(invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", "--resume", *extra))
+    assert fragment in line and str(copy / "trials.jsonl") in line
+    assert snapshot(copy) == before
+
+
+def test_resume_with_force_drops_the_bad_lines_and_completes(finished, copy):
+    _cut_middle(copy)
+    damaged = (copy / "trials.jsonl").read_bytes()
+    result = invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", "--resume", "--force")
+    assert result.exit_code == 0, result.output
+    assert "dropped 1 bad lines" in result.stderr
+    assert (copy / "trials.jsonl.bak").read_bytes() == damaged
+    a, b = pd.read_csv(finished / "trials.csv"), pd.read_csv(copy / "trials.csv")
+    pd.testing.assert_frame_equal(a.drop(columns=list(WALL_CLOCK_COLUMNS)), b.drop(columns=list(WALL_CLOCK_COLUMNS)))
+
+
+def test_an_error_after_the_folder_exists_loses_nothing_and_ends_failed(copy, monkeypatch):
+    journal = (copy / "trials.jsonl").read_bytes()
+
+    def disk_full(path, frame):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(evaluate, "atomic_write_csv", disk_full)
+    line = one_line(invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", "--resume", "--trials", "4"), code=1)
+    assert "internal error: OSError" in line and f"traceback in {copy}/run.json" in line
+    assert (copy / "trials.jsonl").read_bytes() == journal
+    info = json.loads((copy / "run.json").read_text())
+    assert info["status"] == "failed" and "No space left on device" in info["error"] and info["traceback"]
+    assert not (copy / "run.lock").exists()
+
+
+@pytest.mark.parametrize(
+    ("table", "fragment"),
+    [("missing.csv", "no such t_pose table file"), ("garbage.csv", "not a usable tpose.csv")],
+)
+def test_a_bad_tpose_table_is_refused_before_the_folder_is_touched(copy, tmp_path, table, fragment):
+    (tmp_path / "garbage.csv").write_text("y,reachable\n0.1,maybe\n")
+    before = snapshot(copy)
+    args = ["--set", f"planner.tpose_table={tmp_path / table}", "--resume", "--trials", "4"]
+    line = one_line(invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", *args))
+    assert "planner.tpose_table" in line and fragment in line
+    assert snapshot(copy) == before
+    line = one_line(invoke("evaluate", SMOKE, "--out", tmp_path / "new", *args[:2]))
+    assert fragment in line and not (tmp_path / "new").exists()
+
+
+def test_a_corrupt_cached_table_is_reported_and_built_again(finished, tmp_path, monkeypatch):
+    monkeypatch.setenv("DGRASP_CACHE", os.environ["DGRASP_CACHE"])  # --cache sets it for the process: restore it
+    good = sweep.cached_path(load_spec(SMOKE))
+    cache = tmp_path / "cache"
+    corrupt = cache / "tpose" / good.name
+    corrupt.parent.mkdir(parents=True)
+    corrupt.write_text("y,reachable,t_pose_actual\n0.1,True,oops\n")
+    shutil.copy(good.with_suffix(".json"), corrupt.with_suffix(".json"))
+    frame = pd.read_csv(good)
+    monkeypatch.setattr(sweep, "run_sweep", lambda *args, **kwargs: frame)  # the rebuild, without 141 IK moves
+    result = invoke("evaluate", SMOKE, "--trials", "1", "--workers", "1", "--out", tmp_path / "run", "--cache", cache)
+    assert result.exit_code == 0, result.output
+    assert f"{corrupt}: a corrupt cached t_pose table" in result.stderr and "building it again" in result.stderr
+    pd.testing.assert_frame_equal(pd.read_csv(corrupt), frame)
+
+
+def test_a_relative_tpose_table_resolves_against_the_spec_folder(finished, tmp_path, monkeypatch):
+    good = sweep.cached_path(load_spec(SMOKE))
+    specs = tmp_path / "specs"
+    (specs / "tables").mkdir(parents=True)
+    shutil.copy(good, specs / "tables" / "tpose.csv")
+    shutil.copy(good.with_suffix(".json"), specs / "tables" / "tpose.json")
+    smoke = (EXPERIMENTS / "smoke.yaml").read_text()
+    text = smoke.replace("  horizon: 6\n", "  horizon: 6\n  tpose_table: tables/tpose.csv\n")
+    (specs / "s.yaml").write_text(text)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    result = invoke("validate", specs / "s.yaml")
+    assert result.exit_code == 0, result.output
+    assert f"tpose_table: {specs / 'tables' / 'tpose.csv'}" in result.stdout
+
+
+def always_raise(spec_json, trial):
+    raise ValueError(f"a bug in trial {trial}")
+
+
+def test_a_batch_in_which_every_trial_errored_exits_1_and_ends_failed(tmp_path, monkeypatch):
+    monkeypatch.setattr(evaluate, "_trial_job", always_raise)
+    out = tmp_path / "run"
+    line = one_line(invoke("evaluate", SMOKE, "--trials", "2", "--workers", "1", "--out", out), code=1)
+    assert "all 2 trials errored" in line and "a bug in trial" in line
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials["failure_reason"]) == [Failure.ERROR.value] * 2 and not trials["success"].any()
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and "every trial errored" in info["error"]
+
+
+_REAL_TRIAL_JOB = evaluate._trial_job
+
+
+def hang_on_trial_one(spec_json, trial):
+    """A trial job that never returns for trial 1 (module level, so the pool can pickle it)."""
+    if trial == 1:
+        time.sleep(60)
+    return _REAL_TRIAL_JOB(spec_json, trial)
+
+
+def test_a_worker_past_its_wall_clock_limit_is_a_wall_timeout_not_a_sim_timeout(monkeypatch):
+    monkeypatch.setattr(evaluate, "_trial_job", hang_on_trial_one)
+    points = evaluate.grid_points(load_spec(SMOKE), [])
+    records = evaluate.run_batch(points, 2, workers=2, timeout=3.0)
+    reasons = {r["trial"]: r["row"]["failure_reason"] for r in records}
+    assert reasons[1] == Failure.WALL_TIMEOUT.value != Failure.TIMEOUT.value
+    assert reasons[0] != Failure.WALL_TIMEOUT.value
+
+
+def test_a_grid_of_list_values_runs_one_row_per_point(tmp_path):
+    out = tmp_path / "run"
+    result = invoke(
+        "evaluate", SMOKE, "--trials", "1", "--workers", "1", "--out", out, "--grid", "predictor.degree=[0,1];[1,1]"
+    )
+    assert result.exit_code == 0, result.output
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary["predictor.degree"]) == ["[0, 1]", "[1, 1]"] and list(summary["trials"]) == [1, 1]
+    assert len(pd.read_csv(out / "trials.csv")) == 2
+
+
+def test_dry_run_prints_the_plan_and_writes_nothing(tmp_path):
+    out = tmp_path / "run"
+    grid = ["--grid", "path.speed=0.1,0.2", "--grid", "path.type=linear,sinusoidal"]
+    result = invoke("evaluate", SMOKE, *grid, "--dry-run", "--out", out)
+    assert result.exit_code == 0, result.output
+    text = result.stdout
+    assert "4 settings × 3 trials = 12 trials" in text
+    assert "path.speed=0.1 path.type=linear" in text and "path.speed=0.2 path.type=sinusoidal" in text
+    assert f"output folder: {out}" in text and "estimated wall time: ~" in text and "nothing was written" in text
+    assert not out.exists()
+
+
+def test_validate_prints_the_resolved_spec_and_its_derived_values():
+    import yaml
+
+    from dgrasp.spec import validate_spec
+
+    result = invoke("validate", SMOKE, "--set", "path.speed=0.3")
+    assert result.exit_code == 0, result.output
+    assert validate_spec(yaml.safe_load(result.stdout), "out") == load_spec(SMOKE, ["path.speed=0.3"])
+    assert "t_gripper: 0.300 s" in result.stdout
+    assert "path extent on the table: x +0.600 … +0.600 m" in result.stdout
+    assert "run-up: 0.037 m in 0.25 s" in result.stdout
+    assert "path.speed" in one_line(invoke("validate", SMOKE, "--set", "path.speed=-1"))
+
+
+def test_a_camera_looking_at_its_own_eye_is_refused():
+    args = ["--set", "observer.type=camera", "--set", "observer.eye=[0.6, 0.0, 0.04]"]  # the side preset's target
+    assert "observer.eye: equals observer.target" in one_line(invoke("validate", SMOKE, *args))
+
+
+def test_files_are_group_and_other_readable(finished):
+    mode = results.file_mode()
+    table = sweep.cached_path(load_spec(SMOKE))
+    for path in [*finished.iterdir(), table, table.with_suffix(".json")]:
+        assert oct(path.stat().st_mode & 0o777) == oct(mode), path
+
+
+def test_a_progress_bar_on_a_terminal_shows_successes_and_eta(tmp_path):
+    import pty
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(
+        [*DGRASP, "evaluate", SMOKE, "--trials", "2", "--workers", "1", "--out", str(tmp_path / "run")],
+        env={**quiet_env(), "COLUMNS": "160"},
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=slave,
+    )
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=120)
+    os.close(master)
+    screen = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", b"".join(chunks).decode("utf-8", "replace"))
+    assert proc.returncode == 0, screen
+    assert re.search(r"trials .* 2/2 [0-2] succeeded \d+:\d\d:\d\d ETA", screen), screen
