@@ -24,7 +24,7 @@ def load(spec_path: Path, overrides: Sequence[str] | None) -> ExperimentSpec:
 def run_dir(out: str | None, spec: ExperimentSpec, command: str) -> Path:
     """--out, or results/<spec name>/<command>/; checked (it writes nothing)."""
     path = preflight.out_path(out) or default_out_dir(spec, command)
-    preflight.check_out_dir(path)
+    preflight.check_out_dir(path, command)
     return path
 
 

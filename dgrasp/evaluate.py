@@ -189,7 +189,7 @@ class BatchOptions:
 def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions, source: str = "spec"):
     """Every check that writes nothing: output folder (and its lock), scheduler, cameras, table files and cache,
     and what the folder's journal allows (refusals raise). Returns what a run would keep: a journal.Prepared."""
-    preflight.check_out_dir(out_dir)
+    preflight.check_out_dir(out_dir, "evaluate", opts.force)
     check_free(out_dir)
     preflight.check_scheduler(opts.backend, opts.scheduler)
     for point in points:
@@ -232,14 +232,11 @@ class _Tables:
     out_dir: Path
     records: list[dict]
     new: list[dict] = field(default_factory=list)
-    progress: object = None
     _last: float = 0.0
 
     def add(self, record: dict) -> None:
         self.records.append(record)
         self.new.append(record)
-        if self.progress is not None:
-            self.progress.record(record["row"]["success"] is True)
         self.refresh()
 
     def refresh(self, force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame] | None:
@@ -269,7 +266,6 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     with _pybullet_log(out_dir), journal.Journal(out_dir / journal.NAME) as writer:
         try:
             with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
-                tables.progress = progress
                 run_batch(
                     points,
                     opts.trials,

@@ -166,7 +166,8 @@ def prepare(folder: Path, configs: Collection[str], trials: int, resume: bool, f
             return Prepared([], [])
         if write:
             os.replace(path, folder / BACKUP)
-        return Prepared([], [f"--force: the old journal ({n} trials) is now {folder / BACKUP}"])
+        verb = "is now" if write else "would become"
+        return Prepared([], [f"--force: the old journal ({n} trials) {verb} {folder / BACKUP}"])
     if not path.is_file() and finished(folder):
         raise JournalError(
             f"{folder}: holds trials.csv but no journal ({NAME}) to resume from; --force without --resume to start over"
@@ -176,7 +177,8 @@ def prepare(folder: Path, configs: Collection[str], trials: int, resume: bool, f
         raise error(s, trials)
     notes = []
     if s.problems:
-        notes.append(f"--force: dropped {len(s.problems)} bad lines of {path}; the old journal is {folder / BACKUP}")
+        verb = "dropped" if write else "would drop"
+        notes.append(f"--force: {verb} {len(s.problems)} bad lines of {path}; the old journal is kept as {BACKUP}")
         if write:
             os.replace(path, folder / BACKUP)
     elif s.torn is not None:

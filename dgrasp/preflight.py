@@ -5,6 +5,7 @@ scheduler and the camera. Each failure is one line (InputError, or SpecError for
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import socket
 from collections.abc import Sequence
@@ -54,8 +55,9 @@ def writable_parent(path: Path, option: str) -> Path:
     return parent
 
 
-def check_out_dir(path: Path, option: str = "--out") -> None:
-    """The run folder can be created (or is a folder) and written, and none of its files is a folder."""
+def check_out_dir(path: Path, command: str | None = None, force: bool = False, option: str = "--out") -> None:
+    """The run folder can be created (or is a folder) and written, none of its files is a folder, and it is not
+    another command's run folder (its spec.yaml and run.json would be overwritten) unless `force`."""
     if path.exists() and not path.is_dir():
         raise InputError(f"{option} {path}: exists and is not a directory")
     writable_parent(path, option)
@@ -63,6 +65,19 @@ def check_out_dir(path: Path, option: str = "--out") -> None:
         f = path / name
         if f.exists() and not f.is_file():
             raise InputError(f"{option} {path}: {f} exists and is not a file")
+    other = _run_command(path)
+    if command is not None and other not in (None, command) and not force:
+        hint = "; --force to reuse it" if command == "evaluate" else ""
+        raise InputError(f"{option} {path}: holds a `{other}` run; choose another folder{hint}")
+
+
+def _run_command(path: Path) -> str | None:
+    """The command of the run recorded in DIR/run.json, or None."""
+    try:
+        info = json.loads((path / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return info.get("command") if isinstance(info, dict) else None
 
 
 def use_cache(cli_value: Path | None) -> Path:

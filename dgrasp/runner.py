@@ -19,6 +19,8 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from dgrasp.errors import one_line
 
 DASK_CONNECT_S = 10.0  # how long a Dask client waits for its scheduler (s)
@@ -121,6 +123,8 @@ def iter_jobs(
     for done, result in enumerate(source, 1):
         if progress is not None:
             progress(done, len(jobs))
+            if hasattr(progress, "job_done"):
+                progress.job_done(result)
         yield result
 
 
@@ -208,7 +212,7 @@ def _dask(jobs: Sequence[Job], workers: int, timeout: float | None, scheduler: s
 
 @dataclass
 class _RichProgress:
-    """A progress callback: progress(done, total) from the runner, record(success) for each finished trial."""
+    """A progress callback: progress(done, total) and job_done(result) from the runner (record(success) by hand)."""
 
     label: str
     total: int
@@ -222,11 +226,27 @@ class _RichProgress:
             self._progress.update(self._task, completed=done, total=total)
 
     def record(self, success: bool) -> None:
-        """Count one finished trial, and whether it succeeded, for the bar's `successes` column."""
+        """Count one finished job, and whether it succeeded, for the bar's `successes` column."""
         self.successes += bool(success)
         self.recorded += 1
         if self._progress is not None:
             self._progress.update(self._task, successes=f"{self.successes} succeeded")
+
+    def job_done(self, result: JobResult) -> None:
+        """Called by the runner for each result: a trial's row.success or a sweep point's `reachable` counts."""
+        success = _succeeded(result.value) if result.ok else False
+        if success is not None:
+            self.record(success)
+
+
+def _succeeded(value: Any) -> bool | None:
+    """Whether a job's value says it succeeded: a trial job's row.success, a sweep row's reachable; else None."""
+    row = value.get("row", value) if isinstance(value, dict) else None
+    if isinstance(row, dict):
+        for key in ("success", "reachable"):
+            if isinstance(row.get(key), bool | np.bool_):
+                return bool(row[key])
+    return None
 
 
 def show_progress() -> bool:

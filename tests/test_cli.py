@@ -290,3 +290,13 @@ def test_plot_without_out_writes_next_to_its_run_folder(tmp_path, monkeypatch):
     result = runner.invoke(app, ["plot", str(run)])
     assert result.exit_code == 0, result.output
     assert drawn == [run / "figures"] and os.listdir(work) == []
+
+
+@pytest.mark.parametrize(("command", "other"), [("evaluate", "sweep-tpose"), ("trace", "evaluate")])
+def test_another_commands_run_folder_is_not_overwritten(tmp_path, command, other):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "run.json").write_text(f'{{"command": "{other}", "status": "ok"}}\n')
+    result = runner.invoke(app, [command, SMOKE, "--out", str(out)])
+    assert_bad_input(result, str(out), f"holds a `{other}` run")
+    assert sorted(p.name for p in out.iterdir()) == ["run.json"]

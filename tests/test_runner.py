@@ -113,3 +113,14 @@ def test_sigterm_becomes_keyboard_interrupt_and_is_restored():
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)
     assert signal.getsignal(signal.SIGTERM) == before
+
+
+def sweep_point(i):
+    return {"iteration": i, "reachable": i != 1}
+
+
+def test_the_runner_feeds_the_bar_each_result(monkeypatch):
+    monkeypatch.setenv("DGRASP_PROGRESS", "0")
+    with runner.rich_progress("t_pose sweep", 3) as bar:
+        runner.run_jobs([runner.Job(str(i), sweep_point, (i,)) for i in range(3)], workers=1, progress=bar)
+    assert (bar.successes, bar.recorded) == (2, 3)
