@@ -9,6 +9,7 @@ host only).
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import fcntl
 import json
@@ -86,12 +87,15 @@ class RunLock:
         self.release()
 
     def acquire(self) -> RunLock:
-        self._created = _make_dirs(self.folder)
         try:
+            self._created = _make_dirs(self.folder)
             fd, previous = self._lock()
             me = Holder.me(self.command)
             os.ftruncate(fd, 0)
             os.pwrite(fd, (json.dumps(asdict(me)) + "\n").encode(), 0)
+        except OSError as exc:
+            self._remove_created()
+            raise LockError(f"{self.folder}: cannot create or lock the run folder ({exc.strerror or exc})") from None
         except BaseException:
             self._remove_created()
             raise
@@ -143,6 +147,8 @@ class RunLock:
         for path in reversed(self._created):
             try:
                 path.rmdir()
+            except FileNotFoundError:
+                continue
             except OSError:
                 break
         self._created = []
@@ -168,14 +174,21 @@ def check_free(folder: str | Path) -> None:
 
 
 def _make_dirs(folder: Path) -> list[Path]:
-    """mkdir -p; returns the folders it created, outermost first."""
+    """mkdir -p; returns the folders it will create, outermost first (recorded before, so a failure can undo)."""
     missing = []
     for path in (folder, *folder.parents):
         if path.exists():
             break
         missing.append(path)
-    folder.mkdir(parents=True, exist_ok=True)
-    return list(reversed(missing))
+    created = list(reversed(missing))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        for path in reversed(created):
+            with contextlib.suppress(OSError):
+                path.rmdir()
+        raise
+    return created
 
 
 def _read(fd: int) -> str:

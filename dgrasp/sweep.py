@@ -158,6 +158,8 @@ def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
     """Read a tpose.csv; if expected_key is given, the table's key (tpose.json beside it, or the spec.yaml of its
     run folder) must match it. Raises SpecError naming planner.tpose_table."""
     path = Path(path)
+    if path.is_dir():
+        raise SpecError(str(path), "planner.tpose_table", "is a folder; expected a tpose.csv file")
     if not path.is_file():
         raise SpecError(str(path), "planner.tpose_table", "no such t_pose table file")
     table = _read_table(path)

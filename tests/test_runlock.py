@@ -84,3 +84,13 @@ def test_the_probe_writes_nothing(tmp_path):
     check_free(tmp_path / "missing")
     check_free(tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_folder_that_cannot_be_created_is_bad_input_and_leaves_nothing(tmp_path):
+    with pytest.raises(LockError, match="cannot create or lock the run folder"):
+        RunLock("/proc/dgrasp-run/a").acquire()
+    blocker = tmp_path / "file"
+    blocker.write_text("x\n")
+    with pytest.raises(LockError, match="cannot create or lock"):
+        RunLock(blocker / "run").acquire()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
