@@ -277,23 +277,20 @@ def test_a_batch_in_which_every_trial_errored_exits_1_and_ends_failed(tmp_path, 
     assert info["status"] == "failed" and "every trial errored" in info["error"]
 
 
-_REAL_TRIAL_JOB = evaluate._trial_job
-
-
 def hang_on_trial_one(spec_json, trial):
-    """A trial job that never returns for trial 1 (module level, so the pool can pickle it)."""
+    """A trial job that never returns for trial 1 and returns a stand-in row at once for the others (module
+    level, so the pool can pickle it)."""
     if trial == 1:
         time.sleep(60)
-    return _REAL_TRIAL_JOB(spec_json, trial)
+    return {"row": {"trial": trial, "success": True, "failure_reason": ""}, "example": None}
 
 
-def test_a_worker_past_its_wall_clock_limit_is_a_wall_timeout_not_a_sim_timeout(monkeypatch):
+def test_a_worker_past_its_wall_clock_limit_is_a_wall_timeout_not_a_sim_timeout(finished, monkeypatch):
     monkeypatch.setattr(evaluate, "_trial_job", hang_on_trial_one)
     points = evaluate.grid_points(load_spec(SMOKE), [])
-    records = evaluate.run_batch(points, 2, workers=2, timeout=3.0)
+    records = evaluate.run_batch(points, 2, workers=2, timeout=1.5)
     reasons = {r["trial"]: r["row"]["failure_reason"] for r in records}
-    assert reasons[1] == Failure.WALL_TIMEOUT.value != Failure.TIMEOUT.value
-    assert reasons[0] != Failure.WALL_TIMEOUT.value
+    assert reasons == {0: "", 1: Failure.WALL_TIMEOUT.value} and Failure.WALL_TIMEOUT.value != Failure.TIMEOUT.value
 
 
 def test_a_grid_of_list_values_runs_one_row_per_point(tmp_path):
