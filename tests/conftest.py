@@ -18,13 +18,22 @@ def write_spec(tmp_path):
     return write
 
 
+TABLES = ROOT / "tests" / "fixtures" / "tables"  # t_pose tables the tests' settings use, built by the sweep
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _isolated_cache(tmp_path_factory):
-    """Auto-built t_pose tables go to a per-session folder, not the user's cache."""
+    """Auto-built t_pose tables go to a per-session folder, not the user's cache. It starts with the committed
+    tables of the tests' settings (`python -m tests.fixture_runs --tables` rebuilds them): a sweep costs a minute
+    a setting, and test_fixture_runs.py checks that the sweep still measures what it did."""
     import os
+    import shutil
 
     old = os.environ.get("DGRASP_CACHE")
-    os.environ["DGRASP_CACHE"] = str(tmp_path_factory.mktemp("dgrasp-cache"))
+    cache = tmp_path_factory.mktemp("dgrasp-cache")
+    if TABLES.is_dir():
+        shutil.copytree(TABLES, cache / "tpose")
+    os.environ["DGRASP_CACHE"] = str(cache)
     yield
     if old is None:
         os.environ.pop("DGRASP_CACHE", None)

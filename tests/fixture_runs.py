@@ -75,11 +75,42 @@ def differences(expected: pd.DataFrame, actual: pd.DataFrame) -> list[str]:
     return out
 
 
+TABLE_SPECS = (  # the settings whose t_pose tables the tests use (one table per distinct table key)
+    ("smoke.yaml", ()),
+    ("paper.yaml", ()),
+    ("paper.yaml", ("robot=fetch",)),
+    ("tpose.yaml", ("arm.hover=0.25",)),
+    ("tpose.yaml", ("robot=fetch", "arm.hover=0.25")),
+)
+
+
+def build_tables() -> None:
+    """Build the t_pose tables of TABLE_SPECS into tests/fixtures/tables/ (as the auto cache names them)."""
+    import os
+
+    from dgrasp.sweep import tpose_table
+
+    target = ROOT / "tests" / "fixtures" / "tables"
+    os.environ["DGRASP_CACHE"] = str(target.parent / "cache-build")
+    for file, sets in TABLE_SPECS:
+        tpose_table(load_spec(ROOT / "experiments" / file, sets), workers=2)
+    built = target.parent / "cache-build" / "tpose"
+    target.mkdir(exist_ok=True)
+    for path in built.iterdir():
+        path.replace(target / path.name)
+    built.rmdir()
+    built.parent.rmdir()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--record", action="store_true", help="write the fixtures (else compare)")
+    parser.add_argument("--tables", action="store_true", help="rebuild the t_pose tables the tests use")
     parser.add_argument("names", nargs="*", default=[*SETTINGS, "tpose"])
     args = parser.parse_args(argv)
+    if args.tables:
+        build_tables()
+        return 0
     bad = 0
     for name in args.names:
         frame = run_sweep_fixture() if name == "tpose" else run_setting(name)

@@ -9,7 +9,7 @@ import pytest
 from tests import fixture_runs
 
 pytestmark = pytest.mark.sim
-FIRST = 2  # trials per setting checked in `make test`
+FIRST = 2  # trials per setting checked in `make test` (1 for the camera's, which render)
 
 
 def _read(text_or_path) -> pd.DataFrame:
@@ -21,8 +21,9 @@ def test_trial_rows_are_unchanged(name):
     from dgrasp.trial import run_trial
 
     spec = fixture_runs.spec_of(name)
-    expected = _read(fixture_runs.FIXTURES / f"{name}.csv").head(FIRST)
-    actual = pd.DataFrame([run_trial(spec, i).row() for i in range(FIRST)])
+    first = 1 if spec.observer.type == "camera" else FIRST
+    expected = _read(fixture_runs.FIXTURES / f"{name}.csv").head(first)
+    actual = pd.DataFrame([run_trial(spec, i).row() for i in range(first)])
     actual = _read(io.StringIO(actual.to_csv(index=False)))
     assert fixture_runs.differences(expected, actual) == []
 

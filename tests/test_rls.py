@@ -637,10 +637,10 @@ def test_predictor_omega_is_read_only():
 
 @pytest.mark.parametrize("lam", [1.0, 0.95])
 def test_prediction_std_matches_monte_carlo(lam):
-    """Over 1000 noisy fits of a line (30 Hz, 2 mm, 1.5 s of data) the RMS prediction error 0.5 and 1.5 s ahead
+    """Over 1000 noisy fits of a line (30 Hz, 2 mm, 1 s of data) the RMS prediction error 0.5 and 1.5 s ahead
     is what prediction_std says, within ±15 % (for λ < 1 only with the sandwich covariance P S P)."""
     rng = np.random.default_rng(1234)
-    t = np.arange(0.0, 1.5, 1 / 30)
+    t = np.arange(0.0, 1.0, 1 / 30)
     horizons = t[-1] + np.array([0.5, 1.5])
 
     def truth(ts):
