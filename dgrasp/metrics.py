@@ -17,6 +17,7 @@ from dgrasp.failures import Failure
 
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
 WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
+ACCEL_WINDOW_S = 0.05  # measured joint accelerations are averaged over this (s)
 NAN = float("nan")
 
 
@@ -107,7 +108,7 @@ class Recorder:
         self.missed_watching = 0
         self.t_lifted = NAN
         self.v_limit, self.a_limit = env.robot.datasheet_v, env.robot.datasheet_a
-        self.qd_prev = None
+        self.qd_history: list[np.ndarray] = []
         self.peak_qd = self.peak_qdd = 0.0
 
     # -- after each step --------------------------------------------------------------------------------------
@@ -121,20 +122,27 @@ class Recorder:
         c = self.committed
         if c is not None and self.actual_at_intercept is None and step.t >= c.t:
             self.actual_at_intercept = self.world.object_state().position[:2].copy()
-        self._joint_peaks()
+        if phase != Phase.CLOSING:
+            self._joint_peaks()
+        else:
+            self.qd_history.clear()
         if step.t > self.spec.sim.max_sim_s:
             raise Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
         if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING, Phase.TRACKING):
             self._check_collisions(phase)
 
     def _joint_peaks(self) -> None:
-        """The arm's measured joint velocity and acceleration (by differences over a step) against the datasheet."""
+        """The arm's measured joint velocity, and its acceleration over ACCEL_WINDOW_S (a contact impulse or a
+        one-step transient of the joint controllers does not dominate it), against the datasheet limits. Not while
+        the fingers squeeze the object on its carrier (CLOSING): the carrier then drives the wrist through them."""
         qd = self.world.arm.qd()
         self.peak_qd = max(self.peak_qd, float(np.max(np.abs(qd) / self.v_limit)))
-        if self.qd_prev is not None:
-            qdd = (qd - self.qd_prev) / self.world.dt
+        history = self.qd_history
+        history.append(qd)
+        n = max(1, round(ACCEL_WINDOW_S / self.world.dt))
+        if len(history) > n:
+            qdd = (qd - history.pop(0)) / (n * self.world.dt)
             self.peak_qdd = max(self.peak_qdd, float(np.max(np.abs(qdd) / self.a_limit)))
-        self.qd_prev = qd
 
     def _check_collisions(self, phase: Phase) -> None:
         w = self.world

@@ -39,6 +39,32 @@ def least_peak_velocity(J: np.ndarray, twist: np.ndarray, v_max: np.ndarray) -> 
     return qd0 + alphas[int(np.argmin(worst))] * n
 
 
+def nearest_velocity(J, twist, v_max, a_max, qd_now, margin: float = 0.95) -> np.ndarray | None:
+    """Joint velocities giving `twist` that differ least from `qd_now` (weighted by the acceleration limits, so
+    the acceleration is spent on the task, not on swinging the null space), within `margin` of every velocity
+    limit; None when no null-space choice keeps the twist within the limits.
+
+    qd = qd0 + α n: each joint bounds α to an interval; the best α is the unconstrained one clipped into their
+    intersection.
+    """
+    v_max, a_max = np.asarray(v_max, dtype=float), np.asarray(a_max, dtype=float)
+    qd0 = weighted_inverse(J, v_max) @ twist
+    if J.shape[1] <= J.shape[0]:
+        return qd0 if peak_ratio(qd0, v_max) <= margin else None
+    n = np.linalg.svd(J)[2][-1]
+    w = 1.0 / a_max**2
+    alpha = -float(np.sum(w * n * (qd0 - qd_now)) / np.sum(w * n * n))
+    with np.errstate(divide="ignore"):
+        a, b = (-margin * v_max - qd0) / n, (margin * v_max - qd0) / n
+    moving = np.abs(n) > 1e-12
+    if np.any(~moving & (np.abs(qd0) > margin * v_max)):
+        return None
+    lo, hi = np.max(np.minimum(a, b)[moving], initial=-np.inf), np.min(np.maximum(a, b)[moving], initial=np.inf)
+    if lo > hi:
+        return None
+    return qd0 + float(np.clip(alpha, lo, hi)) * n
+
+
 def peak_ratio(qd: np.ndarray, v_max: np.ndarray) -> float:
     """The largest fraction of its velocity limit any joint moves at."""
     return float(np.max(np.abs(qd) / np.asarray(v_max, dtype=float)))

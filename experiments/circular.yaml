@@ -24,3 +24,8 @@ predictor:
   converge_tol: 0.005
 evaluate:
   trials: 25
+controller:
+  type: intercept
+  track:               # used by controller.type: track
+    approach_height: 0.06
+    predictor: path    # the circle model (omega estimated): a local polynomial cannot extrapolate a 0.15 m circle

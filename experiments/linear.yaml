@@ -23,3 +23,8 @@ predictor:
   converge_tol: 0.005
 evaluate:
   trials: 25
+controller:
+  type: intercept
+  track:               # used by controller.type: track
+    approach_height: 0.04
+    local_degree: 1    # the belt is straight: a local line; it converges in 0.15 s

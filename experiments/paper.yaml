@@ -20,3 +20,8 @@ predictor:
   omega: 0
 evaluate:
   trials: 25
+controller:
+  type: intercept
+  track:               # used by controller.type: track
+    approach_height: 0.04
+    local_degree: 1

@@ -26,3 +26,7 @@ predictor:
   converge_tol: 0.005
 evaluate:
   trials: 25
+controller:
+  type: intercept
+  track:               # used by controller.type: track (a local quadratic fit: it needs no frequency)
+    approach_height: 0.04

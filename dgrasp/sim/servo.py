@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from dgrasp.motion import rotation_error
-from dgrasp.rates import DAMPING, least_peak_velocity
+from dgrasp.rates import DAMPING, nearest_velocity
 
 TILT_GAIN = 10.0  # 1/s: the tilt of the grasp frame from straight down is corrected at this rate
 MARGIN = 0.95  # of the velocity and acceleration limits
@@ -35,18 +35,28 @@ class VelocityServo:
         self.linear, self.yaw_rate = np.asarray(linear, dtype=float), float(yaw_rate)
 
     def _within_limits(self, J: np.ndarray, twist: np.ndarray) -> np.ndarray:
-        """Joint velocities for `twist` within MARGIN of the limits. Position comes first: when the whole twist is
-        too fast, the yaw becomes a soft task (a least-squares weight of YAW_SOFT, so it is followed as far as it is
-        cheap), and only if that is still too fast is everything scaled down together."""
+        """Joint velocities for `twist` within MARGIN of the limits, nearest the current ones (the null space is not
+        swung about). Position comes first: when the whole twist is too fast, the yaw becomes a soft task (a
+        least-squares weight of YAW_SOFT, followed as far as it is cheap), and only if that is still too fast is
+        everything scaled down together."""
         v_max = self.limits.v_max
-        qd = least_peak_velocity(J, twist, v_max)
-        if float(np.max(np.abs(qd) / v_max)) <= MARGIN:
+        qd = nearest_velocity(J, twist, v_max, self.limits.a_max, self.qd, MARGIN)
+        if qd is not None:
             return qd
         weights = np.array([1.0, 1.0, 1.0, 1.0, 1.0, YAW_SOFT])
         A = J.T @ (weights[:, None] * J) + DAMPING**2 * np.diag(1.0 / v_max**2)
         qd = np.linalg.solve(A, J.T @ (weights * twist))
         ratio = float(np.max(np.abs(qd) / v_max))
         return qd * (MARGIN / ratio) if ratio > MARGIN else qd
+
+    def _braking(self, qd: np.ndarray) -> np.ndarray:
+        """qd limited, joint by joint, to what still stops before the joint's range ends at MARGIN of its
+        acceleration: |qd| ≤ √(2 a d) towards a limit d radians away."""
+        lim = self.limits
+        room_up = np.maximum(lim.upper - self.q, 0.0)
+        room_down = np.maximum(self.q - lim.lower, 0.0)
+        a = MARGIN * lim.a_max
+        return np.clip(qd, -np.sqrt(2 * a * room_down), np.sqrt(2 * a * room_up))
 
     def step(self) -> tuple[np.ndarray, np.ndarray]:
         """Advance the commanded joints by one physics step; returns this step's (q, qd) targets."""
@@ -57,12 +67,11 @@ class VelocityServo:
         twist = np.concatenate([self.linear, TILT_GAIN * down[:2], [self.yaw_rate]])
         lim = self.limits
         qd = self._within_limits(J, twist)
-        step = MARGIN * lim.a_max * dt
-        self.qd = self.qd + np.clip(qd - self.qd, -step, step)  # each joint as fast as its acceleration allows
-        q = self.q + self.qd * dt
-        blocked = (q <= lim.lower) | (q >= lim.upper)
-        self.qd[blocked] = 0.0
-        self.q = np.clip(q, lim.lower, lim.upper)
+        qd = self._braking(qd)
+        change = qd - self.qd
+        over = float(np.max(np.abs(change) / (MARGIN * lim.a_max * dt)))
+        self.qd = self.qd + (change / over if over > 1 else change)  # scaled together: the direction is kept
+        self.q = np.clip(self.q + self.qd * dt, lim.lower, lim.upper)
         self.ledger.charge_servo(time.perf_counter() - start)
         return self.q.copy(), self.qd.copy()
 

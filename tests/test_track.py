@@ -1,0 +1,126 @@
+"""Grasping on the move: the tracking controller's pure parts against analytic answers, and real trials whose
+joints stay within the datasheet's limits."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dgrasp import otg
+from dgrasp.controllers.reference import Carry, HeightSchedule, grasp_yaw, nearest_equivalent, object_motion
+from dgrasp.motion import down_quaternion
+from dgrasp.rates import least_peak_velocity, limited, peak_ratio
+
+V_TOL, A_TOL = 1.02, 1.15  # measured joints against the datasheet: see the README's note on the peak ratios
+
+
+def test_object_motion_of_a_circle_is_exact():
+    r, w = 0.15, 2.0
+
+    def circle(ts):
+        ts = np.asarray(ts)
+        return np.stack([0.6 + r * np.cos(w * ts), r * np.sin(w * ts)], axis=-1)
+
+    m = object_motion(circle, 0.3)
+    assert np.allclose(m.xy, circle([0.3])[0])
+    assert np.allclose(m.velocity, [-r * w * math.sin(0.6), r * w * math.cos(0.6)], rtol=1e-3)
+    assert m.heading_rate == pytest.approx(w, rel=1e-3)
+    assert m.heading == pytest.approx(0.6 + math.pi / 2, abs=1e-3)
+
+
+def test_height_schedule_moves_rest_to_rest_within_its_limits():
+    h = HeightSchedule(grasp=0.065, approach=0.145, descend_speed=0.4, lift_speed=0.5, lift_height=0.15)
+    h.t_descend = 1.0
+    ts = np.arange(0.9, 1.6, 0.001)
+    z = np.array([h.at(t)[0] for t in ts])
+    vz = np.array([h.at(t)[1] for t in ts])
+    assert z[0] == pytest.approx(0.145) and z[-1] == pytest.approx(0.065)
+    assert np.all(np.abs(vz) <= 0.4 + 1e-12) and np.allclose(np.gradient(z, ts), vz, atol=0.01)
+    assert np.max(np.abs(np.diff(vz) / 0.001)) <= h.accel + 1e-6
+    assert h.at_grasp_height() == pytest.approx(ts[np.argmax(z <= 0.065 + 1e-9)], abs=0.002)
+    h.t_lift = 2.0
+    assert h.at(2.0 + 2.0)[0] == pytest.approx(0.065 + 0.15)
+
+
+def test_carry_brakes_to_rest_along_the_motion():
+    c = Carry(1.0, np.array([0.6, 0.0]), np.array([0.0, -0.6]), 0.0, brake=3.0)
+    assert c.stop == pytest.approx(1.2)
+    xy, v = c.at(1.2 + 1.0)
+    assert np.allclose(xy, [0.6, -0.06]) and np.allclose(v, 0.0)  # 0.6²/(2·3) = 0.06 m
+    assert np.allclose(c.at(1.1)[1], [0.0, -0.3])
+
+
+def test_yaw_helpers():
+    assert grasp_yaw(down_quaternion(0.7)) == pytest.approx(0.7)
+    assert nearest_equivalent(0.1 + 3 * math.pi / 2, 0.0) == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_least_peak_velocity_is_the_best_null_space_choice(seed):
+    rng = np.random.default_rng(seed)
+    J, twist, v = rng.normal(size=(6, 7)), rng.normal(size=6), rng.uniform(1, 3, 7)
+    qd = least_peak_velocity(J, twist, v)
+    assert np.allclose(J @ qd, twist, atol=1e-3)
+    n, qd0 = np.linalg.svd(J)[2][-1], np.linalg.pinv(J) @ twist
+    brute = min(peak_ratio(qd0 + a * n, v) for a in np.linspace(-20, 20, 20001))
+    assert peak_ratio(qd, v) <= brute + 1e-3
+    assert peak_ratio(limited(qd, v, 0.5), v) <= 0.5 + 1e-12
+
+
+def test_online_trajectories_reach_a_moving_target_within_all_limits():
+    lim = otg.Limits(np.full(7, -3.0), np.full(7, 3.0), np.full(7, 2.0), np.full(7, 10.0), np.full(7, 1000.0))
+    start = otg.JointState(np.zeros(7), np.full(7, 0.3), np.zeros(7))
+    target = otg.JointState(np.linspace(-0.5, 0.5, 7), np.full(7, -0.4), np.zeros(7))
+    plan = otg.plan(start, target, lim, minimum_duration=0.8)
+    assert plan.ok and plan.trajectory.duration == pytest.approx(0.8)
+    ts = np.linspace(0.0, plan.trajectory.duration, 2001)
+    states = [plan.trajectory.state(t) for t in ts]
+    q, qd, qdd = (np.array([getattr(s, k) for s in states]) for k in ("q", "qd", "qdd"))
+    assert np.allclose(q[-1], target.q, atol=1e-6) and np.allclose(qd[-1], target.qd, atol=1e-6)
+    assert np.all(np.abs(qd) <= 2.0 + 1e-9) and np.all(np.abs(qdd) <= 10.0 + 1e-9)
+    assert np.allclose(plan.trajectory.state(1.0).q, target.q + 0.2 * target.qd)  # it keeps the target velocity
+    assert not otg.plan(start, otg.JointState(target.q, np.full(7, 3.0), np.zeros(7)), lim).ok
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("speed", [0.2, 0.7])
+def test_a_track_trial_grasps_on_the_move_within_the_joint_limits(speed):
+    from dgrasp.spec import load_spec
+    from dgrasp.trial import run_trial
+    from tests.conftest import EXPERIMENTS
+
+    sets = [f"path.speed={speed}", "path.start_distance=0.6"]
+    track = run_trial(load_spec(EXPERIMENTS / "linear.yaml", [*sets, "controller.type=track"]), 0)
+    assert track.success, (track.failure_reason, track.detail)
+    assert track.peak_qd_ratio <= V_TOL and track.peak_qdd_ratio <= A_TOL, (track.peak_qd_ratio, track.peak_qdd_ratio)
+    assert 0 < track.t_converged < track.t_intercept < track.grasp_time
+    assert track.ik_solves > 0 and track.compute_charged_s > 0
+    if speed == 0.2:  # the static grasp is slower here (and cannot be set up at all at 0.7 m/s)
+        intercept = run_trial(load_spec(EXPERIMENTS / "linear.yaml", sets), 0)
+        assert intercept.success and track.grasp_time < intercept.grasp_time
+
+
+@pytest.mark.sim
+def test_the_velocity_layer_keeps_speed_acceleration_and_range():
+    """Driven far too fast, for long: every step's commanded joint velocity and acceleration stay within the limits,
+    and joints brake to rest at the end of their range instead of hitting it."""
+    from dgrasp.compute import ComputeLedger, ComputeModel
+    from dgrasp.env import setting_resources
+    from dgrasp.sim.kinematics import Kinematics
+    from dgrasp.sim.servo import VelocityServo
+    from dgrasp.spec import ExperimentSpec
+
+    spec = ExperimentSpec()
+    res, table = setting_resources(spec)
+    robot = Kinematics(res, table, ComputeLedger(ComputeModel("model", 0.0, 0.0)), lambda: res.q_pregrasp)
+    lim, dt = robot.limits, 1 / 240
+    servo = VelocityServo(res.ik, lim, robot.ledger, res.q_pregrasp, np.zeros(7), dt)
+    servo.set((0.0, -3.0, 0.0), 6.0)  # 3 m/s sideways and 6 rad/s of yaw: beyond what the arm can do
+    qd_prev = np.zeros(7)
+    for _ in range(480):
+        q, qd = servo.step()
+        assert np.all(np.abs(qd) <= lim.v_max + 1e-9)
+        assert np.all(np.abs(qd - qd_prev) <= lim.a_max * dt + 1e-9)
+        assert np.all(q >= lim.lower - 1e-9) and np.all(q <= lim.upper + 1e-9)
+        qd_prev = qd
+    assert robot.ledger.servo_steps == 480
