@@ -89,6 +89,30 @@ class Trapezoid:
         q, dq = self.path(s)
         return q, dq * sd[..., None]
 
+    def sample_series(self, ts: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """Row i is exactly `sample(ts[i])` for scalar times ts (s): one vectorised path evaluation for a whole
+        series (an arm streams one sample per physics step). The profile is evaluated in Python floats, which
+        round like numpy's float64 scalars (`t**2` is C pow for both, where an array's `**2` is t*t)."""
+        if self.duration == 0:
+            q, dq = self.path(np.ones(len(ts)))
+            return q, dq * 0.0
+        v, ta, T = self.peak_rate, self.t_acc, self.duration
+        a = v / ta
+        s, sd = [], []
+        for t in ts:
+            t = min(max(float(t), 0.0), T)
+            if t < ta:
+                s.append(0.5 * a * t**2)
+                sd.append(a * t)
+            elif t <= T - ta:
+                s.append(0.5 * a * ta**2 + v * (t - ta))
+                sd.append(v)
+            else:
+                s.append(1.0 - 0.5 * a * (T - t) ** 2)
+                sd.append(a * (T - t))
+        q, dq = self.path(np.array(s))
+        return q, dq * np.array(sd)[:, None]
+
     def path(self, s) -> tuple[np.ndarray, np.ndarray]:
         """q(σ) and dq/dσ at path parameters σ ∈ [0, 1]."""
         s = np.asarray(s, dtype=float)

@@ -95,3 +95,20 @@ def test_tpose_table_interpolates_and_never_extrapolates():
     assert np.isnan(table(0.1)) and np.isnan(table(-0.1))  # next to an unreachable point
     assert np.allclose(table(np.array([0.2, 0.3])), [0.8, 0.9])
     assert table.reachable_range == (-0.2, 0.4)
+
+
+@pytest.mark.parametrize("waypoints", [2, 3, 5])
+def test_a_sampled_series_is_sample_bit_for_bit(waypoints):
+    # an arm streams one sample per physics step from one vectorised call: it must equal the scalar samples exactly
+    rng = np.random.default_rng(waypoints)
+    traj = Trapezoid.plan(rng.uniform(-2, 2, (waypoints, 7)), rng.uniform(1, 2.6, 7), rng.uniform(5, 20, 7))
+    ts = [-0.01]
+    while ts[-1] < traj.duration + 0.02:
+        ts.append(ts[-1] + 1 / 240)
+    q, qd = traj.sample_series(ts)
+    for i, t in enumerate(ts):
+        qi, qdi = traj.sample(t)
+        assert np.array_equal(q[i], qi) and np.array_equal(qd[i], qdi), f"step {i}, t = {t}"
+    still = Trapezoid.plan([np.ones(7), np.ones(7)], np.ones(7), np.ones(7))
+    q, qd = still.sample_series([0.0, 0.5])
+    assert np.array_equal(q, np.ones((2, 7))) and not qd.any()
