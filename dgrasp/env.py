@@ -79,9 +79,14 @@ class Env:
     def step(self, command=None) -> StepResult:
         """Apply `command` (one, a sequence, or None), advance one physics step, and perceive."""
         self._account()
-        for c in command if isinstance(command, Sequence) else (command,) if command is not None else ():
-            self._apply(c)
-        self.world.step()
+        if command is not None:
+            for c in command if isinstance(command, tuple | list) or isinstance(command, Sequence) else (command,):
+                self._apply(c)
+        try:
+            self.world.step()
+        except BaseException as exc:  # a world with non-finite numbers (or in an unknown state) is not kept
+            self._reusable = self._reusable and getattr(exc, "reason", "") == "out_of_workspace"
+            raise
         t = self.world.t
         missed = 0
         if self.perceiving and self.observer.due(t) and t >= 0:

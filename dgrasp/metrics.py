@@ -122,11 +122,14 @@ class Recorder:
 
     def _check_collisions(self, phase: Phase) -> None:
         w = self.world
+        touched = w.arm_contacts()  # one query a step; most steps touch nothing
+        if not touched:
+            return
         for body, what in ((w.carrier.body, "the carrier"), (w.table, "the table")):
-            link = w.arm_touches(body)
+            link = touched.get(body, "")
             if link:
                 raise Stop(Failure.COLLISION, f"{link} touched {what} at t = {w.t:.3f} s")
-        link = w.arm_touches(w.object) if phase in (Phase.MOVING, Phase.DESCENDING) else ""
+        link = touched.get(w.object, "") if phase in (Phase.MOVING, Phase.DESCENDING) else ""
         if link:
             raise Stop(Failure.COLLISION, f"{link} hit the object while {phase.value} at t = {w.t:.3f} s")
 

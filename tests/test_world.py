@@ -137,3 +137,22 @@ def test_a_lifted_object_is_no_longer_carried(ik):
         world.run_until(world.t + 1.0, world.step)
         after = world.object_state().position
     assert np.linalg.norm(after[:2] - before[:2]) < 0.001
+
+
+def test_arm_contacts_name_what_arm_touches_names():
+    spec = ExperimentSpec()
+    with World(spec) as world:
+        world.carrier.update = lambda t: None
+        world.arm.reset(world.model.ready, opening=0.0)
+        world.client.performCollisionDetection()
+        assert world.arm_contacts() == {}
+        hand = world.arm.ee_pose()[0]  # between the closed fingers: the cube is in both of them
+        world.client.resetBasePositionAndOrientation(world.object, list(hand), [0, 0, 0, 1])
+        world.client.resetBasePositionAndOrientation(
+            world.carrier.body, [hand[0], hand[1], hand[2] + 0.1], [0, 0, 0, 1]
+        )
+        world.client.performCollisionDetection()
+        touched = world.arm_contacts()
+        assert set(touched) >= {world.object, world.carrier.body}
+        for body in (world.object, world.carrier.body, world.table):
+            assert touched.get(body, "") == world.arm_touches(body)

@@ -42,6 +42,17 @@ class InterceptController(Controller):
         self.plan_wall = 0.0
         self.refiner: ArrivalRefiner | None = None
         self.lift = None
+        self._converged_at = (-1, False)  # (predictor.n, predictor.converged()) of the last test
+        self._handlers = {
+            Phase.RAMP: self._ramp,
+            Phase.OBSERVING: self._observing,
+            Phase.THINKING: self._thinking,
+            Phase.MOVING: self._moving,
+            Phase.DESCENDING: self._descending,
+            Phase.WAITING: self._waiting,
+            Phase.CLOSING: self._closing,
+            Phase.LIFTING: self._lifting,
+        }
 
     # -- the controller protocol ---------------------------------------------------------------------------
 
@@ -58,16 +69,7 @@ class InterceptController(Controller):
     def act(self, step: StepResult):
         """Run the state machine at the step's time until a state needs the world to move on."""
         out: list = []
-        handlers = {
-            Phase.RAMP: self._ramp,
-            Phase.OBSERVING: self._observing,
-            Phase.THINKING: self._thinking,
-            Phase.MOVING: self._moving,
-            Phase.DESCENDING: self._descending,
-            Phase.WAITING: self._waiting,
-            Phase.CLOSING: self._closing,
-            Phase.LIFTING: self._lifting,
-        }
+        handlers = self._handlers
         while self.outcome is None and not handlers[self.phase](step.t, out):
             pass
         return tuple(out) or None
@@ -123,10 +125,18 @@ class InterceptController(Controller):
         self.phase = Phase.OBSERVING
         return True
 
+    def _converged(self) -> bool:
+        """predictor.converged(), tested once per observation: it changes only when an observation arrives, and
+        the test (the prediction and its standard error over the horizon) costs more than a physics step."""
+        p = self.predictor
+        if self._converged_at[0] != p.n:
+            self._converged_at = (p.n, p.converged())
+        return self._converged_at[1]
+
     def _observing(self, t: float, out: list) -> bool:
         p = self.predictor
-        if p.n == self.observed or not p.converged():
-            self.observed = p.n if p.converged() else self.observed
+        if p.n == self.observed or not self._converged():
+            self.observed = p.n if self._converged() else self.observed
             if t >= self.spec.planner.horizon:
                 self.finish(self.gave_up(), self.last_reason or "no intercept within the planning horizon")
             return True

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,10 +14,21 @@ from dgrasp.sim.robots import RobotModel
 from dgrasp.timing import Trapezoid
 
 
-def new_client() -> BulletClient:
+class Client(BulletClient):
+    """A BulletClient that binds each PyBullet function to its client once: BulletClient builds a new
+    functools.partial on every attribute access, which costs more than many of the calls it wraps (~10 µs)."""
+
+    def __getattr__(self, name: str):
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and isinstance(attribute, functools.partial):
+            self.__dict__[name] = attribute  # found by normal lookup from now on
+        return attribute
+
+
+def new_client() -> Client:
     """A fresh DIRECT physics client (its connect message goes to the PyBullet log)."""
     with console_to_log():
-        return BulletClient(connection_mode=pb.DIRECT)
+        return Client(connection_mode=pb.DIRECT)
 
 
 @dataclass(frozen=True)
@@ -71,21 +83,23 @@ class Arm:
         accel_scale: float = 1.0,
         visual: bool = True,
         collision: bool = True,
+        dt: float | None = None,
     ):
-        self.client, self.model = client, model
+        """`dt`: the physics step (s) of the world that calls command() once a step; with it, a trajectory is
+        sampled for all its steps at once (Trapezoid.sample_series)."""
+        self.client, self.model, self.dt = client, model, dt
         self.body, self.joints, self.links = load_robot(client, model, visual=visual, collision=collision)
         self.arm = [self.joints[n].index for n in model.arm_joints]
         self.fingers = [self.joints[n].index for n in model.finger_joints]
         self.ee = self.links[model.ee_link]
         self.v_max = np.asarray(model.v_max) * velocity_scale
         self.a_max = np.asarray(model.a_max) * accel_scale
-        self.motion: Trapezoid | None = None
-        self.motion_start = 0.0
-        self._holding = False  # the hold targets have been sent and nothing has changed since
-        self.hold_q = np.asarray(model.ready, dtype=float)
-        self.finger_target = model.finger_travel
-        self.finger_speed = 0.1
-        self.finger_force = 20.0
+        self._gains = {
+            "forces": list(model.arm_force),
+            "positionGains": [model.position_gain] * len(self.arm),
+            "velocityGains": [model.velocity_gain] * len(self.arm),
+        }
+        self.clear()
         for j in self.fingers:
             self.client.changeDynamics(self.body, j, lateralFriction=1.0, spinningFriction=0.001)
         if len(self.fingers) == 2:
@@ -95,6 +109,19 @@ class Arm:
                 self.body, self.fingers[0], self.body, self.fingers[1], pb.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0]
             )
             client.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=100)
+
+    def clear(self) -> None:
+        """Forget every command: the state of a new Arm (the hold pose is sent again at the next command)."""
+        self.motion: Trapezoid | None = None
+        self.motion_start = 0.0
+        self._holding = False  # the hold targets have been sent and nothing has changed since
+        self.hold_q = np.asarray(self.model.ready, dtype=float)
+        self.finger_target = self.model.finger_travel
+        self.finger_speed = 0.1
+        self.finger_force = 20.0
+        self._series: tuple[list[float], list, list] | None = None  # step times, q and qd of the running motion
+        self._step = 0
+        self._fingers_sent: tuple | None = None  # PyBullet keeps motor targets: what was sent last
 
     def reset(self, q, opening: float | None = None) -> None:
         """Put the arm at joints q (rad) at rest, fingers at `opening` per finger (m, default fully open)."""
@@ -106,6 +133,7 @@ class Arm:
             self.client.resetJointState(self.body, j, width, 0.0)
         self.hold_q, self.motion, self.finger_target = q.copy(), None, width
         self._holding = False
+        self._series, self._fingers_sent = None, None  # motor targets are not part of a restored state: resend
 
     def link_name(self, index: int) -> str:
         """A link's name from its index (-1 is the base)."""
@@ -136,6 +164,7 @@ class Arm:
         self.motion, self.motion_start = motion, t_start
         self.hold_q = motion.q1.copy()
         self._holding = False
+        self._series = None
 
     def moving(self, t: float) -> bool:
         return self.motion is not None and t < self.motion_start + self.motion.duration
@@ -149,30 +178,36 @@ class Arm:
     def command(self, t: float) -> None:
         """Send this step's targets: the trajectory sample at t (s) or the hold pose, and the finger target."""
         if self.motion is not None:
-            q, qd = self.motion.sample(t - self.motion_start)
+            q, qd = self._sample(t)
             if t >= self.motion_start + self.motion.duration:
                 self.motion = None
         elif self._holding:
             return  # PyBullet keeps motor targets: a hold already sent needs no resending every step
         else:
-            q, qd = self.hold_q, np.zeros(len(self.arm))
+            q, qd = self.hold_q.tolist(), [0.0] * len(self.arm)
             self._holding = True
         self.client.setJointMotorControlArray(
-            self.body,
-            self.arm,
-            pb.POSITION_CONTROL,
-            targetPositions=q.tolist(),
-            targetVelocities=qd.tolist(),
-            forces=list(self.model.arm_force),
-            positionGains=[self.model.position_gain] * len(self.arm),
-            velocityGains=[self.model.velocity_gain] * len(self.arm),
+            self.body, self.arm, pb.POSITION_CONTROL, targetPositions=q, targetVelocities=qd, **self._gains
         )
-        for j in self.fingers:
-            self.client.setJointMotorControl2(
-                self.body,
-                j,
-                pb.POSITION_CONTROL,
-                targetPosition=self.finger_target,
-                force=self.finger_force,
-                maxVelocity=self.finger_speed,
-            )
+        target, force, speed = fingers = (self.finger_target, self.finger_force, self.finger_speed)
+        if fingers != self._fingers_sent:  # PyBullet keeps these too: resent only when they change
+            for j in self.fingers:
+                self.client.setJointMotorControl2(
+                    self.body, j, pb.POSITION_CONTROL, targetPosition=target, force=force, maxVelocity=speed
+                )
+            self._fingers_sent = fingers
+
+    def _sample(self, t: float) -> tuple[list[float], list[float]]:
+        """The running motion's targets at t (s), as lists: from the series sampled at the first step for every
+        step to the motion's end (t advancing by dt), or sampled alone when t is not the series' next time."""
+        series = self._series
+        if series is None or self._step >= len(series[0]) or series[0][self._step] != t:
+            ts, end = [t], self.motion_start + self.motion.duration
+            while self.dt is not None and ts[-1] < end:
+                ts.append(ts[-1] + self.dt)
+            q, qd = self.motion.sample_series([x - self.motion_start for x in ts])
+            series, self._step = (ts, q.tolist(), qd.tolist()), 0
+            self._series = series
+        i = self._step
+        self._step += 1
+        return series[1][i], series[2][i]

@@ -37,6 +37,12 @@ class IKSolver:
         self.rest = np.array([self.client.getJointState(self.body, i)[0] for i in self.movable])
         self.arm_lower = self.lower[self.arm_slots]
         self.arm_upper = self.upper[self.arm_slots]
+        self._limits = {  # the null-space arguments of the first call, as PyBullet takes them
+            "lowerLimits": self.lower.tolist(),
+            "upperLimits": self.upper.tolist(),
+            "jointRanges": (self.upper - self.lower).tolist(),
+        }
+        self._damping = [1e-3] * len(self.movable)
         self.calls = 0  # solve() calls made: what the compute ledger must have charged
 
     def close(self) -> None:
@@ -45,8 +51,8 @@ class IKSolver:
             self.client = None
 
     def set_arm(self, q: np.ndarray) -> None:
-        for i, v in zip(self.arm, q, strict=True):
-            self.client.resetJointState(self.body, i, float(v))
+        """Put the kinematic arm at joints q (rad), at rest: one call for all joints."""
+        self.client.resetJointStatesMultiDof(self.body, self.arm, [[float(v)] for v in q])
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Grasp-frame position (m) and quaternion (x, y, z, w) for arm joints q, in the table frame."""
@@ -88,9 +94,7 @@ class IKSolver:
             self.ee,
             target,
             quat,
-            lowerLimits=self.lower.tolist(),
-            upperLimits=self.upper.tolist(),
-            jointRanges=(self.upper - self.lower).tolist(),
+            **self._limits,
             restPoses=rest.tolist(),
             maxNumIterations=20,
             residualThreshold=1e-6,
@@ -111,7 +115,7 @@ class IKSolver:
                 self.ee,
                 target,
                 quat,
-                jointDamping=[1e-3] * len(self.movable),
+                jointDamping=self._damping,
                 maxNumIterations=50,
                 residualThreshold=1e-7,
             )

@@ -126,7 +126,7 @@ class World:
         if self.object is None:
             return
         pos, quat = self.client.getBasePositionAndOrientation(self.object)
-        if not np.all(np.isfinite(pos)) or not np.all(np.isfinite(quat)):
+        if not all(map(math.isfinite, pos + quat)):
             raise WorldError("diverged", f"non-finite object state at t = {self.t:.3f} s")
         (x0, x1), (y0, y1) = self.spec.scene.table_x, self.spec.scene.table_y
         if pos[2] < -0.2 or not (x0 - 0.2 <= pos[0] <= x1 + 0.2 and y0 - 0.2 <= pos[1] <= y1 + 0.2):
@@ -152,6 +152,15 @@ class World:
             return ""
         link = contacts[0][3]
         return self.arm.link_name(link)
+
+    def arm_contacts(self) -> dict[int, str]:
+        """Every body the arm touches now, with the name of the first arm link touching it (as arm_touches names
+        it), from one contact query."""
+        out: dict[int, str] = {}
+        for contact in self.client.getContactPoints(self.arm.body):
+            if contact[2] not in out:
+                out[contact[2]] = self.arm.link_name(contact[3])
+        return out
 
     def save(self) -> int:
         return self.client.saveState()
