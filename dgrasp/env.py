@@ -12,8 +12,13 @@ Perception runs beside it: an observation is available `cost` seconds after its 
 
 from __future__ import annotations
 
+import atexit
 import functools
+import os
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -44,13 +49,85 @@ def setting_resources(spec: ExperimentSpec):
     return _setting(sections_json(spec, "resources"))
 
 
+# Sections that never shape a World (they shape the robot's thinking, the batch or the observer's processing); every
+# other section, present or future, is part of a world's key, so a new section can only cost a rebuild.
+WORLD_FREE = {"name", "seed", "evaluate", "predictor", "planner", "controller", "gripper", "observer"}
+MAX_IDLE_WORLDS = 3  # Worlds kept per process between trials (one per setting in use; a Panda with meshes ~100 MB)
+_idle: OrderedDict[str, list] = OrderedDict()
+_lock = threading.Lock()  # Dask may run trials in threads: each World is used by one trial at a time
+# A forked worker does not use the parent's worlds (their clients are the parent's): it forgets them, unclosed.
+os.register_at_fork(after_in_child=_idle.clear)
+
+
+@dataclass
+class WorldStats:
+    """Worlds this process has built and restarted (for tests and the bench)."""
+
+    built: int = 0
+    restarted: int = 0
+
+
+STATS = WorldStats()
+
+
+def world_key(spec: ExperimentSpec, visual: bool | None) -> str:
+    """Worlds built from specs with equal keys differ only in what World.restart sets per trial."""
+    seen = spec.observer.type == "camera" if visual is None else visual
+    return f"visual={seen} " + spec.model_dump_json(exclude=WORLD_FREE)
+
+
+def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None):
+    """A World for one trial: an idle one of this process with the same key, restarted (restoreState), or a new
+    one. Either way the trial runs bit for bit as in a new World (tests/test_world_reuse.py)."""
+    from dgrasp.sim.world import World
+
+    key = world_key(spec, visual)
+    with _lock:
+        worlds = _idle.get(key)
+        world = worlds.pop() if worlds else None
+    if world is not None:
+        world.restart(spec, start_offset)
+        STATS.restarted += 1
+        return world
+    STATS.built += 1
+    return World(spec, start_offset=start_offset, visual=visual)
+
+
+def release_world(world, key: str) -> None:
+    """Keep a World for the next trial of its setting; the least recently used beyond MAX_IDLE_WORLDS are closed."""
+    evicted = []
+    with _lock:
+        _idle.setdefault(key, []).append(world)
+        _idle.move_to_end(key)
+        while sum(len(w) for w in _idle.values()) > MAX_IDLE_WORLDS:
+            oldest = next(iter(_idle))
+            evicted.append(_idle[oldest].pop(0))
+            if not _idle[oldest]:
+                del _idle[oldest]
+    for old in evicted:
+        old.close()
+
+
+@atexit.register
+def close_idle_worlds() -> None:
+    """Close every World kept for reuse in this process (at exit too: before PyBullet itself goes)."""
+    with _lock:
+        worlds = [w for ws in _idle.values() for w in ws]
+        _idle.clear()
+    for world in worlds:
+        world.close()
+
+
 class Env:
     """One trial at a time of `spec`. Use as a context manager, or call close()."""
 
-    def __init__(self, spec: ExperimentSpec, visual: bool | None = None):
-        self.spec, self.visual = spec, visual
+    def __init__(self, spec: ExperimentSpec, visual: bool | None = None, reuse: bool = True):
+        """`reuse`: take the world from this process's idle worlds and give it back at close (else a new World
+        per trial, closed at close)."""
+        self.spec, self.visual, self.reuse = spec, visual, reuse
         self.res, self.table = setting_resources(spec)
         self.world = None
+        self._reusable = False
 
     def reset(self, trial: int) -> StepResult:
         """Build trial `trial`'s world; the first StepResult is at the start of the carrier's ramp (t < 0)."""
@@ -61,7 +138,11 @@ class Env:
         spec = self.spec
         self.trial, self.rng = trial, trial_rng(spec, trial)
         self.start_offset = float(self.rng.uniform(-spec.evaluate.start_jitter, spec.evaluate.start_jitter))
-        self.world = World(spec, start_offset=self.start_offset, visual=self.visual)
+        if self.reuse:
+            self.world = acquire_world(spec, self.start_offset, self.visual)
+        else:
+            self.world = World(spec, start_offset=self.start_offset, visual=self.visual)
+        self._reusable = self.reuse
         self.ledger = ComputeLedger(self.res.compute_model())
         self.robot = Kinematics(self.res, self.table, self.ledger, self.world.arm.q)
         self.observer = make_observer(spec, self.rng, self.world)
@@ -128,8 +209,12 @@ class Env:
         return {"q": arm.q(), "qd": arm.qd(), "opening": arm.finger_opening()}
 
     def close(self) -> None:
+        """End the trial: its world goes back to the idle worlds for reuse (or is closed)."""
         if self.world is not None:
-            self.world.close()
+            if self._reusable:
+                release_world(self.world, world_key(self.spec, self.visual))
+            else:
+                self.world.close()
             self.world = None
 
     def __enter__(self) -> Env:

@@ -21,17 +21,23 @@ __all__ = ["WALL_CLOCK_COLUMNS", "TrialResult", "TrialView", "run_trial", "trial
 
 
 def run_trial(
-    spec: ExperimentSpec, trial: int, watch=None, example: bool = False, controller: Controller | None = None
+    spec: ExperimentSpec,
+    trial: int,
+    watch=None,
+    example: bool = False,
+    controller: Controller | None = None,
+    reuse_world: bool = True,
 ) -> TrialResult:
     """Run trial `trial` of `spec` from scratch.
 
     `watch`, if given, is called as watch(world, view) after every physics step with a TrialView (phase, decision);
     it is for rendering and must not change the world. With `example`, the result carries the trial's geometry for
     the top-down plot (rows of kind truth, observation, prediction, candidate, chosen, object, gripper).
-    `controller` overrides the one `controller.type` names.
+    `controller` overrides the one `controller.type` names. `reuse_world` False builds a new World for the trial
+    instead of restarting one this process keeps (the result is the same bit for bit; it costs the build).
     """
     wall0 = time.perf_counter()
-    with Env(spec, visual=True if watch is not None else None) as env:
+    with Env(spec, visual=True if watch is not None else None, reuse=reuse_world) as env:
         step = env.reset(trial)
         controller = controller or make_controller(spec)
         recorder = Recorder(env, example)

@@ -36,11 +36,12 @@ def spec_of(name: str):
     return load_spec(ROOT / "experiments" / file, sets)
 
 
-def run_setting(name: str, trials: int = TRIALS) -> pd.DataFrame:
+def run_setting(name: str, trials: int = TRIALS, reuse_world: bool = True) -> pd.DataFrame:
+    """The setting's rows; recordings use a new World per trial (comparisons reuse them, as evaluations do)."""
     from dgrasp.trial import run_trial
 
     spec = spec_of(name)
-    return pd.DataFrame([run_trial(spec, i).row() for i in range(trials)])
+    return pd.DataFrame([run_trial(spec, i, reuse_world=reuse_world).row() for i in range(trials)])
 
 
 SWEEP_YS = (0.4, 0.2, 0.0, -0.2, -0.4)
@@ -82,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     bad = 0
     for name in args.names:
-        frame = run_sweep_fixture() if name == "tpose" else run_setting(name)
+        frame = run_sweep_fixture() if name == "tpose" else run_setting(name, reuse_world=not args.record)
         path = FIXTURES / f"{name}.csv"
         if args.record:
             FIXTURES.mkdir(parents=True, exist_ok=True)

@@ -28,9 +28,18 @@ class Carrier(ABC):
     def update(self, t: float) -> None:
         """Pose and velocity of the carrier for the step starting at trial time t (s)."""
 
+    def restart(self, path: paths.Path) -> None:
+        """Carry `path` from its start, as a carrier built for it would (a reused world's next trial); the body's
+        state has been restored to the one it was built with."""
+        self.path = path
+
 
 class LinearBelt(Carrier):
-    """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0)."""
+    """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0).
+
+    The surface velocity depends on t alone (not on the start offset), so it is remembered by t for as long as the
+    speed profile stays the same: a reused world's trials share the same step times.
+    """
 
     def __init__(self, client: BulletClient, path: paths.LinearPath, spec, dt: float):
         self.client, self.path = client, path
@@ -39,11 +48,23 @@ class LinearBelt(Carrier):
         half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
         self.body = box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
+        self._velocity: dict[float, list[float]] = {}  # t (s) -> the belt's base velocity (m/s)
+
+    def restart(self, path: paths.Path) -> None:
+        try:
+            same = bool(path.profile == self.path.profile) and path.direction == self.path.direction
+        except (TypeError, ValueError):  # a profile that does not compare as a whole
+            same = False
+        if not same:
+            self._velocity = {}
+        self.path = path
 
     def update(self, t: float) -> None:
-        vy = self.path.direction * float(self.path.speed(t))
+        velocity = self._velocity.get(t)
+        if velocity is None:
+            velocity = self._velocity[t] = [0.0, self.path.direction * float(self.path.speed(t)), 0.0]
         self.client.resetBasePositionAndOrientation(self.body, self.home, (0, 0, 0, 1))
-        self.client.resetBaseVelocity(self.body, [0.0, vy, 0.0], [0.0, 0.0, 0.0])
+        self.client.resetBaseVelocity(self.body, velocity, [0.0, 0.0, 0.0])
 
 
 class CarrierPlate(Carrier):
@@ -59,6 +80,14 @@ class CarrierPlate(Carrier):
         self.heading0 = float(path.heading(start_time))
         self.body = box(client, [half, half, self.z], [x, y, self.z], mass=0.0, color=(0.2, 0.3, 0.6, 1))
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def restart(self, path: paths.Path) -> None:
+        """The plate where a plate built for `path` would be: at its start, unturned (the heading is its zero)."""
+        self.path = path
+        start_time = path.profile.start_time
+        x, y = path.position(start_time)
+        self.heading0 = float(path.heading(start_time))
+        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], (0, 0, 0, 1))
 
     def update(self, t: float) -> None:
         x, y = self.path.position(t)

@@ -7,6 +7,7 @@ velocity after it is placed at rest.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,30 @@ class ObjectState:
     quaternion: np.ndarray
 
 
+def built_orientation(client, quat) -> tuple[float, float, float, float]:
+    """The orientation a body created at `quat` holds: createMultiBody stores it through a rotation matrix
+    (btMatrix3x3::getRotation, double precision), resetBasePositionAndOrientation as given, and the two differ in the
+    last bits for about half of all yaws. Passing a pose through this makes a reset body equal a new one."""
+    m = client.getMatrixFromQuaternion(quat)  # row-major 3 x 3
+    trace = m[0] + m[4] + m[8]
+    q = [0.0, 0.0, 0.0, 0.0]
+    if trace > 0.0:
+        s = math.sqrt(trace + 1.0)
+        q[3] = s * 0.5
+        s = 0.5 / s
+        q[0], q[1], q[2] = (m[7] - m[5]) * s, (m[2] - m[6]) * s, (m[3] - m[1]) * s
+        return tuple(q)
+    i = (2 if m[4] < m[8] else 1) if m[0] < m[4] else (2 if m[0] < m[8] else 0)
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = math.sqrt(m[4 * i] - m[4 * j] - m[4 * k] + 1.0)
+    q[i] = s * 0.5
+    s = 0.5 / s
+    q[3] = (m[3 * k + j] - m[3 * j + k]) * s
+    q[j] = (m[3 * j + i] + m[3 * i + j]) * s
+    q[k] = (m[3 * k + i] + m[3 * i + k]) * s
+    return tuple(q)
+
+
 class World:
     """Owns one BulletClient (DIRECT) and everything in it. Time `t` is trial time (s): t = 0 at first observation.
 
@@ -54,6 +79,7 @@ class World:
         self.with_object = with_object
         self.visual = spec.observer.type == "camera" if visual is None else visual
         self.dt = 1.0 / spec.sim.rate_hz
+        self.physics_s = 0.0
         self.client = new_client()
         try:
             self._build(start_offset)
@@ -80,34 +106,72 @@ class World:
         self.surface_z = spec.scene.belt_height
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
-        self.arm = Arm(c, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale, visual=self.visual)
+        self.arm = Arm(
+            c, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale, visual=self.visual, dt=self.dt
+        )
         c.setCollisionFilterPair(self.arm.body, self.table, -1, -1, 0)
+        self._built = c.saveState()  # what restart() restores
 
-    def _place_object(self) -> int:
-        c, size = self.client, self.spec.object.size
+    def _object_start(self) -> tuple[list[float], tuple]:
+        """The object's pose at the path's start: position on the carrier (m) and quaternion."""
         x, y = self.path.position(self.t)
         # A cube looks the same every quarter turn; the remainder also avoids an exact ±90° yaw, at which Bullet's
         # box-box contact on the belt makes the cube creep 0.3 % fast and sink 0.6 mm.
         yaw = math.remainder(float(self.path.heading(self.t)), math.pi / 2)
+        z = self.surface_z + self.spec.object.size / 2
+        return [float(x), float(y), z], self.client.getQuaternionFromEuler([0, 0, yaw])
+
+    def _place_object(self) -> int:
+        c, size = self.client, self.spec.object.size
+        position, quat = self._object_start()
         shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=[size / 2] * 3)
         visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=[size / 2] * 3, rgbaColor=[0.85, 0.15, 0.1, 1])
-        z = self.surface_z + size / 2
-        quat = c.getQuaternionFromEuler([0, 0, yaw])
-        body = c.createMultiBody(self.spec.object.mass, shape, visual, [float(x), float(y), z], quat)
+        body = c.createMultiBody(self.spec.object.mass, shape, visual, position, quat)
         c.changeDynamics(
             body, -1, lateralFriction=self.spec.object.friction, spinningFriction=0.001, rollingFriction=0.0
         )
         return body
 
+    def restart(self, spec: ExperimentSpec, start_offset: float = 0.0) -> None:
+        """Make this world what `World(spec, start_offset)` would build, for a spec that differs from the one it was
+        built with at most outside the sections that shape it (env.world_key): every body back in its built state
+        (restoreState), then the path, the carrier and the object at the new start."""
+        self._drop_contacts()
+        self.client.restoreState(self._built)
+        self.spec = spec
+        self.path = paths.from_spec(spec.path, offset=start_offset)
+        self.t = self.path.profile.start_time
+        self.carrier.restart(self.path)
+        self.arm.clear()
+        if self.object is not None:
+            position, quat = self._object_start()
+            self.client.resetBasePositionAndOrientation(self.object, position, built_orientation(self.client, quat))
+
+    def _drop_contacts(self) -> None:
+        """Let Bullet forget the contacts of the last trial. It keeps contact manifolds across restoreState: a contact
+        whose two bodies are restored to the same relative pose (an object that ended riding its carrier plate) keeps
+        its points and their warm-start impulses, and the next trial is no longer that of a new world. Moving the
+        object and the arm far from everything and running the narrowphase once drops every such point."""
+        c = self.client
+        if self.object is not None:
+            c.resetBasePositionAndOrientation(self.object, [0.0, 0.0, 1000.0], [0, 0, 0, 1])
+        c.resetBasePositionAndOrientation(self.arm.body, [0.0, 0.0, -1000.0], [0, 0, 0, 1])
+        c.performCollisionDetection()
+
     # -- stepping -------------------------------------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps: carrier and arm targets for each step, then the step itself."""
+        """Advance n physics steps: carrier and arm targets for each step, then the step itself. `physics_s` adds up
+        the wall time (s) of the steps themselves (stepSimulation): the physics limit of what runs here."""
+        clock, physics = time.perf_counter, 0.0
         for _ in range(n):
             self.carrier.update(self.t)
             self.arm.command(self.t + self.dt)
+            start = clock()
             self.client.stepSimulation()
+            physics += clock() - start
             self.t += self.dt
+        self.physics_s += physics
         self.check()
 
     def run_until(self, t_end: float, step=None) -> None:

@@ -1,0 +1,89 @@
+"""World reuse is invisible: a World restarted after a trial (built at another start offset) behaves bit for bit as
+a new World, for every path type and both robots; and trial rows are the same both ways (apart from wall-clock
+columns), ground truth and camera."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dgrasp import env
+from dgrasp.spec import ExperimentSpec, load_spec, with_overrides
+from dgrasp.trial import WALL_CLOCK_COLUMNS, run_trial
+from tests.conftest import EXPERIMENTS
+
+pytestmark = pytest.mark.sim
+
+PATHS = {
+    "linear": ["path.type=linear", "path.speed=0.3"],
+    "circular": ["path.type=circular", "path.speed=0.3"],
+    "sinusoidal": ["path.type=sinusoidal", "path.speed=0.3"],
+}
+
+
+def trajectory(world, steps: int) -> np.ndarray:
+    """The object's pose and velocity and the arm's joint states after each of `steps` steps."""
+    out = []
+    for _ in range(steps):
+        world.step()
+        pos, quat = world.client.getBasePositionAndOrientation(world.object)
+        vel, spin = world.client.getBaseVelocity(world.object)
+        out.append([*pos, *quat, *vel, *spin, *world.arm.q(), *world.arm.qd(), world.arm.finger_opening()])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("robot", ["panda", "fetch"])
+@pytest.mark.parametrize("path", list(PATHS))
+def test_a_restarted_world_steps_as_a_new_one(path, robot):
+    from dgrasp.sim.world import World
+
+    spec = with_overrides(ExperimentSpec(), [f"robot={robot}", *PATHS[path]])
+    with World(spec, start_offset=0.013) as used, World(spec, start_offset=-0.011) as new:
+        used.arm.reset(used.model.ready, opening=0.02)
+        used.arm.follow(used.arm.plan([used.model.ready, new.arm.q() + 0.2]), used.t)
+        trajectory(used, 900)  # a trial's worth: the arm moved, the object rides its carrier to the end
+        used.restart(spec, start_offset=-0.011)
+        assert used.t == new.t
+        np.testing.assert_array_equal(trajectory(used, 300), trajectory(new, 300))
+
+
+SETTINGS = {
+    "linear-panda": ("linear.yaml", ["path.speed=0.3"]),
+    "circular-panda": ("circular.yaml", ["path.speed=0.2"]),
+    "sinusoidal-panda": ("sinusoidal.yaml", ["path.speed=0.2"]),
+    "linear-fetch": ("paper.yaml", ["robot=fetch", "path.speed=0.2"]),  # the object rides off the table
+    "sinusoidal-fetch": ("sinusoidal.yaml", ["robot=fetch", "arm.hover=0.5", "path.speed=0.2"]),
+    "camera-linear-panda": ("linear.yaml", ["path.speed=0.3", "observer.type=camera", "observer.noise_std=0"]),
+}
+
+
+def comparable(result) -> dict:
+    return {
+        k: ("nan" if isinstance(v, float) and math.isnan(v) else v)
+        for k, v in result.row().items()
+        if k not in WALL_CLOCK_COLUMNS
+    }
+
+
+@pytest.mark.parametrize("name", list(SETTINGS))
+def test_a_trial_on_a_reused_world_gives_the_row_of_a_new_one(name):
+    file, sets = SETTINGS[name]
+    spec = load_spec(EXPERIMENTS / file, sets)
+    fresh = comparable(run_trial(spec, 1, reuse_world=False))
+    env.close_idle_worlds()
+    built = env.STATS.built
+    run_trial(spec, 2)  # builds the world at trial 2's start offset and runs a whole trial in it
+    restarted = env.STATS.restarted
+    reused = comparable(run_trial(spec, 1))
+    assert env.STATS.built == built + 1 and env.STATS.restarted == restarted + 1, "the world was not reused"
+    assert reused == fresh
+    env.close_idle_worlds()
+
+
+def test_idle_worlds_are_bounded_and_closed():
+    env.close_idle_worlds()
+    for speed in (0.2, 0.25, 0.3, 0.35, 0.4):  # five settings, five world keys
+        run_trial(load_spec(EXPERIMENTS / "smoke.yaml", [f"path.speed={speed}"]), 0)
+    assert sum(len(w) for w in env._idle.values()) == env.MAX_IDLE_WORLDS
+    env.close_idle_worlds()
+    assert not env._idle
