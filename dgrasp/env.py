@@ -72,8 +72,7 @@ STATS = WorldStats()
 
 def world_key(spec: ExperimentSpec, visual: bool | None) -> str:
     """Worlds built from specs with equal keys differ only in what World.restart sets per trial."""
-    seen = spec.observer.type == "camera" if visual is None else visual
-    return f"visual={seen} " + spec.model_dump_json(exclude=WORLD_FREE)
+    return f"visual={bool(visual)} " + spec.model_dump_json(exclude=WORLD_FREE)
 
 
 def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None):

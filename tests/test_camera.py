@@ -70,3 +70,60 @@ def test_camera_trial_counts_frames_and_errors():
     assert result.frames_missed == result.frames_occluded + result.frames_out_of_view
     assert result.frames_out_of_view == 0 and result.frames_missed_watching == 0
     assert result.frames_missed < result.frames / 2
+
+
+def test_a_window_is_the_full_frame_there_and_culling_keeps_it():
+    from dgrasp.sim.perception import PerceptionScene
+
+    with World(ExperimentSpec()) as world:
+        world.arm.reset(world.model.ready)
+        world.step(60)
+        scene = PerceptionScene(world)
+        scene.sync(world)
+        camera = Camera(scene.client, PRESETS["side"])
+        full = camera.capture(rgb=False)
+        window = camera.window_around(world.object_state().position, 0.08)
+        part = camera.capture(rgb=False, window=window)
+        rows, cols = slice(window.v0, window.v0 + window.height), slice(window.u0, window.u0 + window.width)
+        assert np.array_equal(part.segmentation, full.segmentation[rows, cols])
+        assert np.abs(part.depth - full.depth[rows, cols]).max() < 1e-6
+        scene.cull(camera, window)
+        culled = camera.capture(rgb=False, window=window)
+        assert np.array_equal(culled.segmentation, part.segmentation) and np.array_equal(culled.depth, part.depth)
+        surfaces = (world.table, world.carrier.body)
+        a, b = camera.locate(full, world.object, 0.05, surfaces), camera.locate(part, world.object, 0.05, surfaces)
+        assert np.abs(a.position - b.position).max() < 1e-6
+        scene.close()
+
+
+def test_the_perception_copy_hides_the_cube_wherever_the_arm_really_does():
+    # the Panda drawn from its collision hulls: wherever the full meshes hide the cube or touch its outline (an
+    # occlusion), the hulls do too; they are a little larger, and only edge pixels of the cube may differ
+    from dgrasp.sim.ik import IKSolver
+    from dgrasp.sim.perception import PerceptionScene
+    from dgrasp.sim.robots import PANDA
+
+    ik = IKSolver(PANDA)
+    with World(ExperimentSpec(), visual=True) as world:
+        world.carrier.update = lambda t: None
+        scene = PerceptionScene(world)
+        real, copy = Camera(world.client, PRESETS["side"]), Camera(scene.client, PRESETS["side"])
+        surfaces = (world.table, world.carrier.body)
+        verdicts = []
+        for y in (-0.1, 0.0, 0.1):
+            world.client.resetBasePositionAndOrientation(world.object, [0.6, y, 0.065], [0, 0, 0, 1])
+            for dy, z in ((0.0, 0.2), (0.0, 0.11), (0.04, 0.11), (-0.04, 0.15), (0.06, 0.09), (0.0, 0.07)):
+                world.arm.reset(ik.solve((0.6, y + dy, z), np.pi / 2, np.asarray(PANDA.ready)).q)
+                scene.sync(world)
+                frames = real.capture(rgb=False), copy.capture(rgb=False)
+                seen_real, seen_copy = (f.segmentation == world.object for f in frames)
+                assert np.sum(seen_copy & ~seen_real) <= 2, (y, dy, z)
+                a, b = (
+                    cam.locate(f, world.object, 0.05, surfaces) for cam, f in zip((real, copy), frames, strict=True)
+                )
+                verdicts.append((a.reason, b.reason))
+                if a.reason:  # not seen for real: not seen by the copy either
+                    assert b.position is None, (y, dy, z, a.reason)
+        assert {"occluded"} <= {a for a, _ in verdicts} and {""} <= {a for a, _ in verdicts}
+        scene.close()
+    ik.close()

@@ -39,6 +39,7 @@ class RobotModel:
     fixed_joints: tuple[tuple[str, float], ...] = ()
     position_gain: float = 0.3
     velocity_gain: float = 1.0
+    perception: str = "collision"  # the arm's geometry in the perception camera's render (dgrasp/sim/perception.py)
 
     @property
     def urdf_path(self) -> str:
@@ -90,6 +91,7 @@ FETCH = RobotModel(
     # the belt at x = 0.6 is then reachable for y in [-0.4, 0.4] from the 0.5 m hover down to the grasp height over
     # the whole torso range.
     base_xyz=(0.17, 0.0, -FETCH_TABLE_HEIGHT),
+    perception="visual",  # primitives, as cheap as its collision shapes, which leave out the base and torso
 )
 
 ROBOTS = {"panda": PANDA, "fetch": FETCH}

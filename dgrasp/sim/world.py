@@ -74,11 +74,13 @@ class World:
     def __init__(
         self, spec: ExperimentSpec, start_offset: float = 0.0, with_object: bool = True, visual: bool | None = None
     ):
-        """`visual`: load the robot's visual meshes (for cameras; default: when the observer is a camera)."""
+        """`visual`: load the robot's visual meshes, for pictures (default: no; the perception camera renders a copy
+        of the world drawn from cheaper geometry, `perception()`)."""
         self.spec = spec
         self.with_object = with_object
-        self.visual = spec.observer.type == "camera" if visual is None else visual
+        self.visual = bool(visual)
         self.dt = 1.0 / spec.sim.rate_hz
+        self._perception = None
         self.physics_s = 0.0
         self.client = new_client()
         try:
@@ -233,7 +235,19 @@ class World:
         self.client.restoreState(state)
         self.t = t
 
+    def perception(self):
+        """The copy of this world that the perception camera renders (dgrasp/sim/perception.py), synced to now."""
+        if self._perception is None:
+            from dgrasp.sim.perception import PerceptionScene
+
+            self._perception = PerceptionScene(self)
+        self._perception.sync(self)
+        return self._perception
+
     def close(self) -> None:
+        if getattr(self, "_perception", None) is not None:
+            self._perception.close()
+            self._perception = None
         if getattr(self, "client", None) is not None:
             self.client.disconnect()
             self.client = None
