@@ -127,3 +127,13 @@ def test_the_perception_copy_hides_the_cube_wherever_the_arm_really_does():
         assert {"occluded"} <= {a for a, _ in verdicts} and {""} <= {a for a, _ in verdicts}
         scene.close()
     ik.close()
+
+
+def test_a_camera_trial_watched_for_pictures_is_the_same_trial():
+    # pictures load the full meshes into the world; perception renders its own copy, so nothing it sees changes
+    from dgrasp.render.animation import row_differences
+    from dgrasp.trial import run_trial
+
+    spec = with_overrides(load_spec(EXPERIMENTS / "smoke.yaml"), ["observer.type=camera", "observer.noise_std=0"])
+    plain, watched = run_trial(spec, 1), run_trial(spec, 1, watch=lambda world, view: None)
+    assert plain.frames > 10 and row_differences(plain.row(), watched.row()) == []
