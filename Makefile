@@ -5,13 +5,15 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DGRASP := $(BIN)/dgrasp
 WORKERS ?= 2
+BACKEND ?= local
+SCHEDULER ?=
 
 export MPLBACKEND := Agg
 export OPENBLAS_NUM_THREADS := 1
 export PYTHONHASHSEED := 0
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast lint format reproduce bench docs clean
+.PHONY: help venv test test-fast lint format reproduce reproduce-full bench docs clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
@@ -39,6 +41,9 @@ format: $(STAMP) ## Apply ruff's formatting and safe fixes
 
 reproduce: $(STAMP) ## Regenerate results/ from experiments/ (sweep, evaluations, figures, results/README.md)
 	$(BIN)/python -m dgrasp.reproduce --workers $(WORKERS)
+
+reproduce-full: $(STAMP) ## The headline settings, 500 trials per controller, on all cores (BACKEND=dask SCHEDULER=ADDR)
+	$(BIN)/python -m dgrasp.reproduce --full --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
 	$(BIN)/python -m bench

@@ -31,6 +31,8 @@ from dgrasp.catalog import (
     labelled,
     paper_rows,
     sweep_geometry,
+    trials_to_exceed,
+    wilson_interval,
 )
 from dgrasp.compare import (
     BEHIND,
@@ -256,6 +258,24 @@ def compute_cost_section(sources: Sequence[Source]) -> str | None:
     return "\n\n".join(["## Compute cost", intro, markdown_table(header, rows)])
 
 
+POWERED_TRIALS = 100  # a setting with at least this many trials is a headline result (`make reproduce-full`)
+
+
+def powered_section(summary: pd.DataFrame | None) -> str | None:
+    """Every setting run with at least POWERED_TRIALS trials, on any geometry, with its Wilson 95 % interval."""
+    rows = None if summary is None else summary[summary["trials"] >= POWERED_TRIALS]
+    if rows is None or rows.empty:
+        return None
+    n = int(rows["trials"].min())
+    intro = (
+        f"The settings run with at least {POWERED_TRIALS} trials: `make reproduce-full`, the headline settings for "
+        f"every controller. With {n} trials a perfect record has a Wilson 95 % lower bound of "
+        f"{wilson_interval(n, n)[0]:.3f}; to claim a success rate of at least 99 %, {trials_to_exceed(0.99)} trials "
+        "out of as many must succeed. Those on the paper's geometry are also in the paper table above."
+    )
+    return "\n\n".join(["## Powered headline settings", intro, settings_table(rows)])
+
+
 def failure_section() -> str:
     return (
         "## Failure reasons\n\n"
@@ -322,6 +342,7 @@ def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, 
         runs_section(sources),
         paper_section(sources, summary),
         behind_section(compared),
+        *filter(None, [powered_section(summary)]),
         own_section(sources, summary) if summary is not None or sources else NO_EVALUATIONS,
         *filter(None, [compute_cost_section(sources)]),
         failure_section(),

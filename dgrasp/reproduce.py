@@ -1,16 +1,22 @@
 """`make reproduce`: regenerate results/ from experiments/ — the t_pose sweep, the evaluations, the figures and
 results/README.md. Every study here is an ordinary run folder, the same as the CLI would write.
+
+`--full` (`make reproduce-full`) runs the headline settings instead, FULL_TRIALS trials each for every controller
+(results/full/), then the figures and README of everything under results/. `--trials N` sets the trials of every
+study run; `--estimate` runs ESTIMATE_TRIALS trials of each setting and prints what each study would cost.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgrasp import evaluate, plots, render, report, sweep
+from dgrasp import evaluate, plots, render, report, runner, sweep
 from dgrasp.spec import load_spec
 
 EXPERIMENTS = Path("experiments")
@@ -52,25 +58,67 @@ STUDIES = (
 )
 
 
+FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower bound of 0.992
+
+
+def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
+    """The headline settings, powered: the paper's geometry at 0.1 m/s with both robots, the belt at 0.5 m/s, the
+    circle and the sinusoid at 0.3 m/s, each for every controller in dgrasp.controllers.CONTROLLERS."""
+    from dgrasp.controllers import CONTROLLERS
+
+    controllers = ("controller.type=" + ",".join(CONTROLLERS),)
+    return (
+        Study("paper.yaml", "full/paper", controllers, ("path.speed=0.1",), trials),
+        Study("paper.yaml", "full/fetch-paper", controllers, ("robot=fetch", "path.speed=0.1"), trials),
+        Study("linear.yaml", "full/linear-0.5", controllers, ("path.speed=0.5",), trials),
+        Study("circular.yaml", "full/circular-0.3", controllers, ("path.speed=0.3",), trials),
+        Study("sinusoidal.yaml", "full/sinusoidal-0.3", controllers, ("path.speed=0.3",), trials),
+    )
+
+
 SWEEPS = (("tpose", ()), ("tpose-fetch", ("robot=fetch",)))
 
 
-def run_sweep(out: str, sets: tuple[str, ...], workers: int | None) -> None:
+@dataclass(frozen=True)
+class Where:
+    """Where the studies run and write: the results folder, worker processes, the backend and its scheduler."""
+
+    results: Path = RESULTS
+    workers: int | None = None
+    backend: str = "local"
+    scheduler: str | None = None
+
+
+def run_sweep(out: str, sets: tuple[str, ...], where: Where) -> None:
     spec = load_spec(EXPERIMENTS / "tpose.yaml", sets)
     ys = sweep.y_values(81, 0.4, -0.4, spec)
-    frame = sweep.run_to_folder(spec, ys, RESULTS / out, workers=workers)
+    frame = sweep.run_to_folder(spec, ys, where.results / out, workers=where.workers)
     print(f"\n{out}: {sweep.summary_text(frame)}", flush=True)
 
 
-def run_study(study: Study, workers: int | None) -> None:
+def study_points(study: Study) -> list:
+    return evaluate.grid_points(load_spec(EXPERIMENTS / study.spec, study.sets), study.grid)
+
+
+def run_study(study: Study, where: Where) -> None:
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
-    points = evaluate.grid_points(spec, study.grid)
-    evaluate.check_feasible(points, workers)
+    points = study_points(study)
+    evaluate.check_feasible(points, where.workers)
     for warning in evaluate.convergence_warnings(points):
         print(f"{study.out}: {warning}", flush=True)
-    argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(RESULTS / study.out)]
+    out = where.results / study.out
+    argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(out), "--trials", str(study.trials)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
-    result = evaluate.run_to_folder(spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv)
+    result = evaluate.run_to_folder(
+        spec,
+        points,
+        out,
+        study.trials,
+        workers=where.workers,
+        backend=where.backend,
+        scheduler=where.scheduler,
+        argv=argv,
+    )
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 
@@ -80,9 +128,9 @@ ANIMATION_SIZE, ANIMATION_FPS = (480, 360), 15.0  # ~0.15 MB a GIF (the limit fo
 SCENE_SPEC = "linear.yaml"
 
 
-def run_media() -> None:
+def run_media(results: Path = RESULTS) -> None:
     """results/figures/scene.png and trial_<path>.gif (both deterministic: the same bytes on a rerun)."""
-    figures = RESULTS / "figures"
+    figures = results / "figures"
     scene = render.write_scene(load_spec(EXPERIMENTS / SCENE_SPEC), figures / "scene.png")
     print(f"\n{scene} written", flush=True)
     for name in ANIMATIONS:
@@ -93,33 +141,78 @@ def run_media() -> None:
         print(render.summary_text(info), flush=True)
 
 
-def run_figures() -> None:
+def run_figures(results: Path = RESULTS) -> None:
     """The figures (`dgrasp plot results`), then results/README.md exactly as `dgrasp report results` writes it."""
-    figures = RESULTS / "figures"
-    written = plots.plot_all(plots.find_sources([RESULTS]), figures)
-    report.build_readme([RESULTS], RESULTS / "README.md", figures)
-    print(f"\n{len(written)} figure files in {figures}; {RESULTS / 'README.md'} written", flush=True)
+    figures = results / "figures"
+    written = plots.plot_all(plots.find_sources([results]), figures)
+    report.build_readme([results], results / "README.md", figures)
+    print(f"\n{len(written)} figure files in {figures}; {results / 'README.md'} written", flush=True)
+
+
+ESTIMATE_TRIALS = 2  # timed trials per setting for --estimate (after one that warms the setting's resources)
+
+
+def estimate(studies: Sequence[Study], workers: int) -> str:
+    """What each study costs: ESTIMATE_TRIALS trials of each of its settings timed here, one after another,
+    scaled to its trial count; as a table of CPU seconds and of wall seconds on `workers` processes."""
+    from dgrasp.trial import run_trial
+
+    rows, total = [], 0.0
+    for study in studies:
+        points = study_points(study)
+        cpu = 0.0
+        for point in points:
+            run_trial(point.spec, 0)
+            start = time.perf_counter()
+            for trial in range(1, 1 + ESTIMATE_TRIALS):
+                run_trial(point.spec, trial)
+            cpu += (time.perf_counter() - start) / ESTIMATE_TRIALS * study.trials
+        total += cpu
+        rows.append(f"| {study.out} | {len(points)} | {study.trials} | {cpu:.0f} | {cpu / workers:.0f} |")
+        print(rows[-1], flush=True)
+    head = f"| study | settings | trials each | CPU s | wall s on {workers} |\n|---|---|---|---|---|"
+    return "\n".join([head, *rows, f"| all | | | {total:.0f} | {total / workers:.0f} |"])
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
+    parser.add_argument("--full", action="store_true", help=f"the headline settings, {FULL_TRIALS} trials each")
+    parser.add_argument("--trials", type=int, default=None, help="trials per setting of every study run")
+    parser.add_argument("--estimate", action="store_true", help="print what each study costs; run none")
+    parser.add_argument("--backend", choices=("local", "dask"), default="local", help="where trials run")
+    parser.add_argument("--scheduler", default=None, help="Dask scheduler address (with --backend dask)")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the results folder (default: results)")
+    parser.add_argument("--only", default=None, help="run only these studies (their folders, comma-separated)")
     args = parser.parse_args(argv)
+    where = Where(args.out, args.workers, args.backend, args.scheduler)
     start = time.perf_counter()
-    if args.media_only:
-        run_media()
-        try:
-            run_figures()
-        except plots.NoResultsError as exc:
-            print(f"{exc}; {RESULTS / 'README.md'} not written", flush=True)
+    studies = full_studies(args.trials or FULL_TRIALS) if args.full else STUDIES
+    if args.trials and not args.full:
+        studies = tuple(dataclasses.replace(s, trials=args.trials) for s in studies)
+    if args.only:
+        wanted = set(args.only.split(","))
+        if wanted - {s.out for s in studies}:
+            parser.error(f"--only: no study {', '.join(sorted(wanted - {s.out for s in studies}))}")
+        studies = tuple(s for s in studies if s.out in wanted)
+    if args.estimate:
+        print(estimate(studies, args.workers or runner.default_workers()))
         return 0
-    for out, sets in SWEEPS:
-        run_sweep(out, sets, args.workers)
-    for study in STUDIES:
-        run_study(study, args.workers)
-    run_media()
-    run_figures()
+    if args.media_only:
+        run_media(where.results)
+        try:
+            run_figures(where.results)
+        except plots.NoResultsError as exc:
+            print(f"{exc}; {where.results / 'README.md'} not written", flush=True)
+        return 0
+    for out, sets in () if args.full or args.only else SWEEPS:
+        run_sweep(out, sets, where)
+    for study in studies:
+        run_study(study, where)
+    if not (args.full or args.only):
+        run_media(where.results)
+    run_figures(where.results)
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
 

@@ -1,0 +1,59 @@
+"""`make reproduce-full`: the headline settings for every controller, checked as a batch checks them before its
+first trial, and run end to end on one trial each of two of them."""
+
+import pandas as pd
+import pytest
+
+from dgrasp import evaluate, reproduce
+from dgrasp.controllers import CONTROLLERS
+
+
+def test_the_full_profile_is_the_headline_settings_for_every_controller():
+    studies = reproduce.full_studies()
+    assert {s.trials for s in studies} == {500}
+    assert {(s.spec, s.sets) for s in studies} == {
+        ("paper.yaml", ("path.speed=0.1",)),
+        ("paper.yaml", ("robot=fetch", "path.speed=0.1")),
+        ("linear.yaml", ("path.speed=0.5",)),
+        ("circular.yaml", ("path.speed=0.3",)),
+        ("sinusoidal.yaml", ("path.speed=0.3",)),
+    }
+    assert {s.grid for s in studies} == {("controller.type=" + ",".join(CONTROLLERS),)}
+    for study in studies:
+        points = reproduce.study_points(study)
+        assert [p.spec.controller.type for p in points] == list(CONTROLLERS)
+        assert evaluate.convergence_warnings(points) == []
+
+
+@pytest.mark.sim
+def test_every_headline_setting_comes_within_reach():
+    for study in reproduce.full_studies():
+        evaluate.check_feasible(reproduce.study_points(study), workers=1)
+
+
+@pytest.mark.sim
+def test_reproduce_full_runs_its_studies_and_writes_the_readme(tmp_path):
+    only = "full/linear-0.5,full/circular-0.3"
+    assert reproduce.main(["--full", "--trials", "1", "--only", only, "--workers", "1", "--out", str(tmp_path)]) == 0
+    for out in only.split(","):
+        summary = pd.read_csv(tmp_path / out / "summary.csv")
+        assert len(summary) == len(CONTROLLERS) and (summary["trials"] == 1).all()
+        assert {"success_rate", "grasp_time_mean", "controller.type"} <= set(summary.columns)
+    readme = (tmp_path / "README.md").read_text()
+    assert "full/linear-0.5" in readme and "95 %" in readme
+
+
+def test_the_readme_reports_powered_settings_with_their_intervals():
+    from dgrasp.report import powered_section
+
+    base = {"grasp_time_mean": 2.1, "grasp_time_std": 0.1, "pred_error_mean": 0.002, "failures": ""}
+    summary = pd.DataFrame(
+        [
+            {**base, "source": "full/linear-0.5", "setting": "linear 0.5 m/s", "trials": 500, "successes": 497},
+            {**base, "source": "linear", "setting": "linear 0.3 m/s", "trials": 25, "successes": 25},
+        ]
+    )
+    text = powered_section(summary)
+    assert "497/500" in text and "[0.98, 1.00]" in text and "0.992" in text and "381 trials" in text
+    assert "linear 0.3 m/s" not in text
+    assert powered_section(summary[summary["trials"] < 100]) is None
