@@ -1,10 +1,17 @@
-"""`make bench`: speed figures of dgrasp on this machine, beside the paper's where one exists; writes bench.csv.
+"""`make bench`: how close dgrasp runs to the physics limit on this machine; prints a table and writes bench.csv.
 
-Every ratio is measured within one run (the machine is shared; absolute numbers drift).
+The machine is shared and noisy, so every figure that matters is a ratio measured within this one run: the raw step
+rate of the same scene (World.step batched: carrier, arm hold and stepSimulation, nothing else) is measured in
+rounds between the trial batches it is compared with. `--profile [ground_truth|camera]` prints the top of a profile
+of one trial instead; `--quick` runs fewer trials (the RSS row then says how many it measured).
 """
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import cProfile
+import pstats
 import sys
 import time
 from pathlib import Path
@@ -12,41 +19,185 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from bench import jobs
 from dgrasp import runner
 from dgrasp.evaluate import _trial_job
-from dgrasp.predict import HybridRLS, PathPredictor
 from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
-TRIALS = 80  # per worker count; includes each pool's start-up (workers build their IK solvers once)
+LINEAR = ROOT / "experiments" / "linear.yaml"
+CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
+MIB = 2**20
 
 
-def row(metric: str, value: float, unit: str, paper: float | None = None, note: str = "") -> dict:
-    return {"metric": metric, "value": value, "unit": unit, "paper": paper, "note": note}
+def row(metric: str, value: float, unit: str, note: str = "") -> dict:
+    return {"metric": metric, "value": value, "unit": unit, "note": note}
 
 
-def bench_world() -> list[dict]:
+def trial_steps(spec: ExperimentSpec, result) -> int:
+    """Physics steps a trial took: from the start of the carrier's ramp to its end."""
+    return round((result.sim_s + spec.path.ramp) * spec.sim.rate_hz)
+
+
+def raw_rate(spec: ExperimentSpec, steps: int, trial: int) -> float:
+    """Steps per second of the trial's scene stepped alone: the arm holding its pre-grasp pose, the belt running."""
+    from dgrasp.env import Env
+
+    with Env(spec) as env:
+        env.reset(trial)
+        start = time.perf_counter()
+        env.world.step(steps)
+        return steps / (time.perf_counter() - start)
+
+
+def physics_s() -> float:
+    """Wall time the idle worlds of this process have spent in stepSimulation (s)."""
+    from dgrasp import env
+
+    return sum(world.physics_s for worlds in env._idle.values() for world in worlds)
+
+
+def bench_trials(name: str, spec: ExperimentSpec, rounds: int, per_round: int) -> tuple[list[dict], list]:
+    """Trial throughput against the raw step rate of the same scene, measured in alternating rounds."""
+    run_trial(spec, 0)  # this process's IK solver, t_pose table and world
+    raw_s = trial_s = inside_s = 0.0
+    raw_n = trial_n = 0
+    results = []
+    for r in range(rounds):
+        raw = raw_rate(spec, 1200, 1000 + r)
+        raw_n, raw_s = raw_n + 1200, raw_s + 1200 / raw
+        before, start = physics_s(), time.perf_counter()
+        batch = [run_trial(spec, 1 + r * per_round + i) for i in range(per_round)]
+        trial_s += time.perf_counter() - start
+        inside_s += physics_s() - before
+        trial_n += sum(trial_steps(spec, b) for b in batch)
+        results += batch
+    raw, rate, inside = raw_n / raw_s, trial_n / trial_s, trial_n / inside_s
+    rows = [
+        row(f"{name}: raw steps/s of the same scene", raw, "steps/s", f"{raw / spec.sim.rate_hz:.0f}x real time"),
+        row(f"{name}: trial steps/s", rate, "steps/s", f"{len(results)} trials, {trial_s / len(results):.3f} s each"),
+        row(f"{name}: trial real-time factor", rate / spec.sim.rate_hz, "x", "sim s per wall s, ramp included"),
+        row(f"{name}: fraction of the physics limit", rate / raw, "ratio", "trial steps/s / raw steps/s"),
+        row(f"{name}: the trials' own stepSimulation", inside, "steps/s", f"{inside / raw:.2f} of the raw rate"),
+        row(f"{name}: wall time in stepSimulation", rate / inside, "ratio", "of the trials' wall time"),
+        row(f"{name}: success", float(np.mean([b.success for b in results])), "rate"),
+    ]
+    return rows, results
+
+
+@contextlib.contextmanager
+def frame_meter():
+    """Wall time, count and renders of every camera frame taken inside the block (wraps CameraObserver)."""
+    from dgrasp import observe
+
+    meter = {"frames": 0, "wall": 0.0, "window": 0, "coarse": 0, "full": 0, "pixels": 0}
+    observe_frame, stats = observe.CameraObserver.observe, observe.CameraObserver.stats
+
+    def timed(self, world):
+        start = time.perf_counter()
+        try:
+            return observe_frame(self, world)
+        finally:
+            meter["wall"] += time.perf_counter() - start
+            meter["frames"] += 1
+
+    def counted(self):
+        for key, value in self.render_stats().items():
+            meter[key] += value
+        return stats(self)
+
+    observe.CameraObserver.observe, observe.CameraObserver.stats = timed, counted
+    try:
+        yield meter
+    finally:
+        observe.CameraObserver.observe, observe.CameraObserver.stats = observe_frame, stats
+
+
+def bench_camera_trials(rounds: int, per_round: int) -> list[dict]:
+    spec = load_spec(LINEAR, CAMERA)
+    with frame_meter() as meter:
+        rows, results = bench_trials("camera 30 Hz", spec, rounds, per_round)
+    renders = meter["window"] + meter["coarse"] + meter["full"]
+    errors = [r.obs_error_mean for r in results]
+    note = f"{meter['window']} windows, {meter['coarse']} coarse and {meter['full']} full views"
+    return [
+        *rows,
+        row("camera 30 Hz: mean position error", float(np.nanmean(errors)) * 1000, "mm", "observed vs true (x, y)"),
+        row("camera 30 Hz: ms per frame, in trials", meter["wall"] / meter["frames"] * 1000, "ms", "render + locate"),
+        row("camera 30 Hz: renders per frame", renders / meter["frames"], "renders", note),
+        row("camera 30 Hz: pixels per render", meter["pixels"] / renders, "px", "320 x 240 = 76800 in full"),
+    ]
+
+
+def bench_camera_frames(frames: int = 24) -> list[dict]:
+    """One perception frame before (the World's own client with the full meshes, the whole 320 x 240 image) and
+    after (the perception copy, a window about the cube), on the same scenes: the arm at its pre-grasp pose, the
+    cube at points along the belt."""
+    from dgrasp.sim.camera import PRESETS, Camera
     from dgrasp.sim.world import World
 
-    spec = ExperimentSpec()
-    builds = []
-    for _ in range(6):
-        start = time.perf_counter()
-        world = World(spec)
-        builds.append(time.perf_counter() - start)
-        world.close()
-    with World(spec) as world:
+    out = {}
+    with World(ExperimentSpec(), visual=True) as world:
+        world.carrier.update = lambda t: None
         world.arm.reset(world.model.ready)
-        n = 2400
-        start = time.perf_counter()
-        world.step(n)
-        rate = n / (time.perf_counter() - start)
+        surfaces, scene = (world.table, world.carrier.body), world.perception()
+        cameras = {"before": Camera(world.client, PRESETS["side"]), "after": Camera(scene.client, PRESETS["side"])}
+        for kind, camera in cameras.items():
+            wall, errors, pixels = 0.0, [], 0
+            for y in np.linspace(-0.35, 0.35, frames):
+                world.client.resetBasePositionAndOrientation(world.object, [0.6, y, 0.065], [0, 0, 0, 1])
+                truth = world.object_state().position
+                start = time.perf_counter()
+                window = None
+                if kind == "after":  # as a trial's frames: the copy synced, a window about a near prediction
+                    world.perception()
+                    window = camera.window_around(truth + np.array([0.004, -0.006, 0.0]), 0.87 * 0.05 + 0.02)
+                    scene.cull(camera, window)
+                frame = camera.capture(rgb=False, window=window)
+                seen = camera.locate(frame, world.object, 0.05, surfaces)
+                wall += time.perf_counter() - start
+                pixels += frame.depth.size
+                if seen.position is not None:
+                    errors.append(np.hypot(*(seen.position[:2] - truth[:2])))
+            out[kind] = (wall / frames * 1000, pixels / frames, float(np.mean(errors)) * 1000, len(errors))
     return [
-        row("world build, first", builds[0], "s", note="Panda, belt, cube in a new DIRECT client"),
-        row("world build, median of the next 5", float(np.median(builds[1:])), "s"),
-        row("world steps per second (arm, belt, cube)", rate, "steps/s", note=f"{rate / 240:.0f}x real time at 240 Hz"),
+        row(f"camera frame {kind}: ms per frame", ms, "ms", f"{px:.0f} px, mean error {err:.2f} mm over {n} seen")
+        for kind, (ms, px, err, n) in out.items()
     ]
+
+
+def bench_workers(per_worker: int) -> list[dict]:
+    spec_json = load_spec(LINEAR).model_dump_json()
+    rates = {}
+    for workers in (1, 2):
+        jobs_ = [runner.Job(str(i), _trial_job, (spec_json, i)) for i in range(per_worker * workers)]
+        start = time.perf_counter()
+        done = runner.run_jobs(jobs_, workers=workers)
+        rates[workers] = len(done) / (time.perf_counter() - start)
+    note = f"{per_worker} trials per worker, pool start-up included"
+    return [
+        row("trials/s, 1 worker", rates[1], "trials/s", note),
+        row("trials/s, 2 workers", rates[2], "trials/s", note),
+        row("speed-up, 2 workers vs 1", rates[2] / rates[1], "x"),
+    ]
+
+
+def bench_rss(per_worker: int, workers: int = 2) -> list[dict]:
+    """Each worker's RSS after its first trial and after its last, over `per_worker` trials each."""
+    spec_json = load_spec(LINEAR).model_dump_json()
+    todo = [runner.Job(str(i), jobs.trial_rss, (spec_json, i)) for i in range(per_worker * workers)]
+    by_pid: dict[int, list[int]] = {}
+    for result in runner.run_jobs(todo, workers=workers):
+        pid, rss, _ = result.value
+        by_pid.setdefault(pid, []).append(rss)
+    out = []
+    for k, (pid, rss) in enumerate(sorted(by_pid.items())):
+        note = f"pid {pid}: {len(rss)} trials, peak {max(rss) / MIB:.1f} MiB"
+        out.append(row(f"RSS worker {k + 1}, after its first trial", rss[0] / MIB, "MiB", note))
+        out.append(row(f"RSS worker {k + 1}, after its last trial", rss[-1] / MIB, "MiB", f"{len(rss)} trials"))
+        out.append(row(f"RSS worker {k + 1}, growth", (rss[-1] - rss[0]) / MIB, "MiB", f"over {len(rss)} trials"))
+    return out
 
 
 def bench_ik() -> list[dict]:
@@ -55,126 +206,48 @@ def bench_ik() -> list[dict]:
 
     ik = IKSolver(PANDA)
     seed = np.asarray(PANDA.ready)
-    times, errors = [], []
-    for y in np.linspace(0.4, -0.4, 41):
-        for z in (0.065, 0.25):
-            result = ik.solve((0.6, y, z), -np.pi / 2, seed)
-            times.append(result.wall_s)
-            errors.append(result.position_error)
+    times = [ik.solve((0.6, y, z), -np.pi / 2, seed).wall_s for y in np.linspace(0.4, -0.4, 41) for z in (0.065, 0.25)]
     ik.close()
-    return [
-        row("IK solve, median", float(np.median(times)), "s", 0.094, "verified by FK; both gripper yaws tried"),
-        row("IK solve, p95", float(np.percentile(times, 95)), "s"),
-        row("IK FK error, max", float(np.max(errors)), "m"),
+    return [row("IK solve, median", float(np.median(times)), "s", "verified by FK; paper: 0.094 s (TRAC-IK)")]
+
+
+def profile(kind: str, top: int = 25) -> None:
+    """Print the top entries (own time, then cumulative) of a cProfile of one warm trial."""
+    spec = load_spec(LINEAR, CAMERA if kind == "camera" else ())
+    run_trial(spec, 0)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    run_trial(spec, 1)
+    profiler.disable()
+    for order in ("tottime", "cumulative"):
+        pstats.Stats(profiler, stream=sys.stdout).strip_dirs().sort_stats(order).print_stats(top)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
+    parser.add_argument("--profile", nargs="?", const="ground_truth", choices=("ground_truth", "camera"))
+    parser.add_argument("--quick", action="store_true", help="fewer trials (RSS over 200 trials per worker)")
+    parser.add_argument("--rss-trials", type=int, default=None, help="trials per worker for the RSS rows")
+    args = parser.parse_args(argv)
+    if args.profile:
+        profile(args.profile)
+        return 0
+    quick = args.quick
+    parts = [
+        lambda: bench_trials("ground truth", load_spec(LINEAR), 3, 6 if quick else 12)[0],
+        lambda: bench_camera_trials(2, 3 if quick else 6),
+        bench_camera_frames,
+        bench_ik,
+        lambda: bench_workers(30 if quick else 80),
+        lambda: bench_rss(args.rss_trials or (200 if quick else 2000)),
     ]
-
-
-def bench_rls() -> list[dict]:
-    t = np.arange(0, 3, 1 / 60)
-    fit = HybridRLS(1, 1.5)
-    start = time.perf_counter()
-    for ti in t:
-        fit.update(ti, 0.4 - 0.1 * ti)
-    per_update = (time.perf_counter() - start) / len(t)
-    pred = PathPredictor(degree=(0, 1), omega=0.0, horizon=1.5, converge_std=0.003)
-    start = time.perf_counter()
-    for ti in t:
-        pred.update(ti, 0.6, 0.4 - 0.1 * ti)
-        pred.converged()
-    per_predictor = (time.perf_counter() - start) / len(t)
-    return [
-        row("RLS update (4 features)", per_update * 1e6, "µs"),
-        row("path predictor update + convergence test", per_predictor * 1e6, "µs"),
-    ]
-
-
-def bench_trials() -> list[dict]:
-    spec = load_spec(ROOT / "experiments" / "linear.yaml")
-    run_trial(spec, 0)  # builds the t_pose table and this process's resources
-    start = time.perf_counter()
-    results = [run_trial(spec, i) for i in range(8)]
-    wall = (time.perf_counter() - start) / len(results)
-    sim = float(np.mean([r.sim_s for r in results]))
-    grasp = float(np.nanmean([r.grasp_time for r in results]))
-    out = [
-        row("trial wall time (linear 0.1 m/s)", wall, "s"),
-        row("real-time factor (sim s per wall s)", sim / wall, "x"),
-        row("grasp time (linear 0.1 m/s)", grasp, "s", 7.2),
-    ]
-    spec_json = spec.model_dump_json()
-    rates = {}
-    for workers in (1, 2):
-        jobs = [runner.Job(str(i), _trial_job, (spec_json, i)) for i in range(TRIALS)]
-        start = time.perf_counter()
-        done = runner.run_jobs(jobs, workers=workers)
-        rates[workers] = len(done) / (time.perf_counter() - start)
-    out += [
-        row("trials per second, 1 worker", rates[1], "trials/s"),
-        row("trials per second, 2 workers", rates[2], "trials/s"),
-        row("speedup, 2 workers vs 1", rates[2] / rates[1], "x"),
-    ]
-    return out
-
-
-def bench_compute_charge() -> list[dict]:
-    """The compute model against the wall time of the same trials: what planner.ik_call_s stands for here."""
-    out = []
-    for name, sets in (("paper geometry", ()), ("dgrasp's linear", ())):
-        spec = load_spec(ROOT / "experiments" / ("paper.yaml" if name == "paper geometry" else "linear.yaml"), sets)
-        run_trial(spec, 0)
-        results = [run_trial(spec, i) for i in range(6)]
-        charged = sum(r.compute_charged_s for r in results)
-        wall = sum(r.compute_wall_s for r in results)
-        solves = sum(r.ik_solves for r in results)
-        out += [
-            row(f"compute charged by the model ({name}, 6 trials)", charged, "s", note=f"{solves} IK solves"),
-            row(
-                f"compute wall time of the same work ({name})", wall, "s", note=f"model / measured {charged / wall:.2f}"
-            ),
-            row(
-                f"wall time per charged IK solve ({name})",
-                wall / max(solves, 1),
-                "s",
-                note=f"model charges {spec.planner.ik_call_s:g} s",
-            ),
-        ]
-    return out
-
-
-def bench_camera() -> list[dict]:
-    from dgrasp.sim.camera import PRESETS, Camera, CameraPose
-    from dgrasp.sim.world import World
-
-    out = []
-    with World(ExperimentSpec(), visual=True) as world:
-        world.arm.reset(world.model.ready)
-        for name, pose in (
-            ("perception frame 320x240 (side)", PRESETS["side"]),
-            (
-                "render frame 480x360 (oblique)",
-                CameraPose(**{**PRESETS["oblique"].__dict__, "width": 480, "height": 360}),
-            ),
-        ):
-            camera = Camera(world.client, pose)
-            camera.capture()
-            start = time.perf_counter()
-            for _ in range(10):
-                camera.capture()
-            out.append(row(name, (time.perf_counter() - start) / 10, "s"))
-    return out
-
-
-def main() -> int:
     rows = []
-    for part in (bench_world, bench_ik, bench_rls, bench_compute_charge, bench_trials, bench_camera):
+    for part in parts:
         rows += part()
-        print(f"{part.__name__}: done", file=sys.stderr, flush=True)
+        print(f"{rows[-1]['metric']}: done", file=sys.stderr, flush=True)
     frame = pd.DataFrame(rows)
     frame.to_csv(ROOT / "bench.csv", index=False, lineterminator="\n")
-    shown = frame.assign(
-        value=[f"{v:.4g}" for v in frame["value"]], paper=[f"{p:g}" if pd.notna(p) else "" for p in frame["paper"]]
-    )
-    print(shown.to_string(index=False))
+    print(frame.assign(value=[f"{v:.4g}" for v in frame["value"]]).to_string(index=False))
     return 0
 
 
