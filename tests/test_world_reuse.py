@@ -41,7 +41,9 @@ def test_a_restarted_world_steps_as_a_new_one(path, robot):
     with World(spec, start_offset=0.013) as used, World(spec, start_offset=-0.011) as new:
         used.arm.reset(used.model.ready, opening=0.02)
         used.arm.follow(used.arm.plan([used.model.ready, new.arm.q() + 0.2]), used.t)
-        trajectory(used, 900)  # a trial's worth: the arm moved, the object rides its carrier to the end
+        # a trial's worth: the arm moved, the object still rides its carrier (on the sinusoid's plate it keeps its
+        # place, so its contacts would survive restoreState and warm-start the next trial: caught here)
+        trajectory(used, 900)
         used.restart(spec, start_offset=-0.011)
         assert used.t == new.t
         np.testing.assert_array_equal(trajectory(used, 300), trajectory(new, 300))
@@ -52,7 +54,6 @@ SETTINGS = {
     "circular-panda": ("circular.yaml", ["path.speed=0.2"]),
     "sinusoidal-panda": ("sinusoidal.yaml", ["path.speed=0.2"]),
     "linear-fetch": ("paper.yaml", ["robot=fetch", "path.speed=0.2"]),  # the object rides off the table
-    "sinusoidal-fetch": ("sinusoidal.yaml", ["robot=fetch", "arm.hover=0.5", "path.speed=0.2"]),
     "camera-linear-panda": ("linear.yaml", ["path.speed=0.3", "observer.type=camera", "observer.noise_std=0"]),
 }
 

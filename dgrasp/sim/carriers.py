@@ -37,8 +37,8 @@ class Carrier(ABC):
 class LinearBelt(Carrier):
     """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0).
 
-    The surface velocity depends on t alone (not on the start offset), so it is remembered by t for as long as the
-    speed profile stays the same: a reused world's trials share the same step times.
+    The speed depends on t alone (not on the start offset), so it is remembered by t for as long as the speed
+    profile stays the same: a reused world's trials share the same step times.
     """
 
     def __init__(self, client: BulletClient, path: paths.LinearPath, spec, dt: float):
@@ -48,23 +48,24 @@ class LinearBelt(Carrier):
         half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
         self.body = box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
-        self._velocity: dict[float, list[float]] = {}  # t (s) -> the belt's base velocity (m/s)
+        self._speeds: dict[float, float] = {}  # t (s) -> path speed (m/s)
 
     def restart(self, path: paths.Path) -> None:
         try:
-            same = bool(path.profile == self.path.profile) and path.direction == self.path.direction
+            same = bool(path.profile == self.path.profile)
         except (TypeError, ValueError):  # a profile that does not compare as a whole
             same = False
         if not same:
-            self._velocity = {}
+            self._speeds = {}
         self.path = path
 
     def update(self, t: float) -> None:
-        velocity = self._velocity.get(t)
-        if velocity is None:
-            velocity = self._velocity[t] = [0.0, self.path.direction * float(self.path.speed(t)), 0.0]
+        speed = self._speeds.get(t)
+        if speed is None:
+            speed = self._speeds[t] = float(self.path.speed(t))
+        vy = self.path.direction * speed
         self.client.resetBasePositionAndOrientation(self.body, self.home, (0, 0, 0, 1))
-        self.client.resetBaseVelocity(self.body, velocity, [0.0, 0.0, 0.0])
+        self.client.resetBaseVelocity(self.body, [0.0, vy, 0.0], [0.0, 0.0, 0.0])
 
 
 class CarrierPlate(Carrier):
