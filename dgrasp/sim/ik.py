@@ -37,6 +37,12 @@ class IKSolver:
         self.rest = np.array([self.client.getJointState(self.body, i)[0] for i in self.movable])
         self.arm_lower = self.lower[self.arm_slots]
         self.arm_upper = self.upper[self.arm_slots]
+        self._limits = {  # the null-space arguments of the first call, as PyBullet takes them
+            "lowerLimits": self.lower.tolist(),
+            "upperLimits": self.upper.tolist(),
+            "jointRanges": (self.upper - self.lower).tolist(),
+        }
+        self._damping = [1e-3] * len(self.movable)
         self.calls = 0  # solve() calls made: what the compute ledger must have charged
         self.jacobians = 0
         self.last_wall_s = 0.0
@@ -47,8 +53,8 @@ class IKSolver:
             self.client = None
 
     def set_arm(self, q: np.ndarray) -> None:
-        for i, v in zip(self.arm, q, strict=True):
-            self.client.resetJointState(self.body, i, float(v))
+        """Put the kinematic arm at joints q (rad), at rest: one call for all joints."""
+        self.client.resetJointStatesMultiDof(self.body, self.arm, [[float(v)] for v in q])
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The grasp frame's geometric Jacobian at arm joints q: (6, dof), rows linear (m/rad) then angular (1),
@@ -102,9 +108,7 @@ class IKSolver:
             self.ee,
             target,
             quat,
-            lowerLimits=self.lower.tolist(),
-            upperLimits=self.upper.tolist(),
-            jointRanges=(self.upper - self.lower).tolist(),
+            **self._limits,
             restPoses=rest.tolist(),
             maxNumIterations=20,
             residualThreshold=1e-6,
@@ -125,7 +129,7 @@ class IKSolver:
                 self.ee,
                 target,
                 quat,
-                jointDamping=[1e-3] * len(self.movable),
+                jointDamping=self._damping,
                 maxNumIterations=50,
                 residualThreshold=1e-7,
             )
