@@ -96,7 +96,9 @@ class InterceptPlanner:
     compute: ComputeLedger
     in_workspace: Callable[[np.ndarray], np.ndarray] = field(default=lambda p: np.ones(len(p), bool))
     bias: float = 0.0  # learnt excess of planned move times over the table (s); grows when candidates arrive late
-    object_size: float | None = None  # cube edge (m); with `opening`, enables the approach-corridor check
+    object_half: tuple[float, float] | None = None  # footprint half-extents along the grasp frame's x and y (m); with
+    # `opening`, enables the approach-corridor check
+    yaw_offset: float = 0.0  # grasp yaw minus the predicted heading (rad): 0 for the cube; set before each pass
     opening: float | None = None  # finger opening while waiting (m)
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
 
@@ -146,9 +148,10 @@ class InterceptPlanner:
     def _try(self, i: int, T, P, headings, tp, arrive) -> tuple[Candidate, Reach]:
         """Solve IK for timeline point i: the candidate as the reach solver sees it, and its answer."""
         xy = (float(P[i, 0]), float(P[i, 1]))
-        answer = self.reach(np.array(xy), float(headings[i]))
+        yaw = float(headings[i] + self.yaw_offset)
+        answer = self.reach(np.array(xy), yaw)
         left = float(T[i] - (arrive[i] + self.t_gripper))
-        c = Candidate(float(T[i]), xy, float(headings[i]), float(tp[i]), left, answer.feasible, answer.duration)
+        c = Candidate(float(T[i]), xy, yaw, float(tp[i]), left, answer.feasible, answer.duration)
         return _with(c, reason=answer.reason), answer
 
     def _judge(self, c: Candidate, i: int, T, P, headings, ready: float) -> Candidate:
@@ -165,23 +168,24 @@ class InterceptPlanner:
     def _blocked(self, i: int, T: np.ndarray, P: np.ndarray, headings: np.ndarray, arrive: float) -> bool:
         """Whether the object, on its way to point i, would run into a finger of the open, waiting gripper.
 
-        The fingers wait at the point, across the heading there, from `arrive` (the arm's arrival, s) minus
-        FINGER_LEAD; the object is a square of edge `object_size` turning with its heading (cube faces repeat every
-        90°). Separating-axis test of the oriented rectangles at every timeline step of that window.
+        The fingers wait at the point, at the grasp yaw there (heading + yaw_offset), from `arrive` (the arm's
+        arrival, s) minus FINGER_LEAD; the object is a rectangle of half-extents `object_half` turning with its
+        heading (the cube's faces repeat every 90°). Separating-axis test of the oriented rectangles at every
+        timeline step of that window.
         """
-        if self.object_size is None or self.opening is None:
+        if self.object_half is None or self.opening is None:
             return False
         window = (T >= arrive - FINGER_LEAD) & (T <= T[i])
         if not window.any():
             return False
-        h = headings[i]
+        h = headings[i] + self.yaw_offset
         n = np.array([-np.sin(h), np.cos(h)])
         size = np.asarray(self.finger, dtype=float)
         offset = self.opening / 2 - FINGER_INSET + size[1] / 2
         fingers = [(P[i] + side * offset * n, size / 2) for side in (-1.0, 1.0)]
-        half = self.object_size / 2 * np.ones(2)
+        half = np.asarray(self.object_half, dtype=float)
         for centre, extent in fingers:
-            if _overlap(P[window], headings[window], half, centre, h, extent).any():
+            if _overlap(P[window], headings[window] + self.yaw_offset, half, centre, h, extent).any():
                 return True
         return False
 

@@ -60,12 +60,14 @@ Command = FollowTrajectory | SetGripper | GraspVelocity | Think | Perceive
 
 @dataclass(frozen=True)
 class Observation:
-    """One observed object position: (x, y) in the table frame (m) sampled at sim time t (s), usable from `ready`."""
+    """One observed object position: (x, y) in the table frame (m) sampled at sim time t (s), usable from `ready`;
+    `yaw` the object frame's yaw (rad; NaN when the observer does not see it)."""
 
     t: float
     x: float
     y: float
     ready: float
+    yaw: float = float("nan")
 
 
 @dataclass(frozen=True)

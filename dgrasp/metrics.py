@@ -50,6 +50,7 @@ class TrialResult:
     t_arrival_refined: float = NAN
     close_offset: float = NAN
     lateral_error: float = NAN
+    yaw_error: float = NAN  # the gripper yaw off the one the grasp needs at the close (degrees)
     corrections: int = 0
     replans: int = 0
     peak_qd_ratio: float = NAN
@@ -104,7 +105,7 @@ class Recorder:
         self.predicted_at_intercept = None
         self.actual_at_intercept = None
         self.horizon_errors: dict[str, float] = {}
-        self.close_offset = self.lateral_error = NAN
+        self.close_offset = self.lateral_error = self.yaw_error = NAN
         self.missed_watching = 0
         self.t_lifted = NAN
         self.v_limit, self.a_limit = env.robot.datasheet_v, env.robot.datasheet_a
@@ -194,6 +195,7 @@ class Recorder:
         along = np.array([np.cos(decision.heading), np.sin(decision.heading)])
         self.close_offset = float(pos @ along)
         self.lateral_error = float(abs(pos[0] * -along[1] + pos[1] * along[0]))
+        self.yaw_error = grasp_yaw_error(self.world)
         if self.example is not None:
             obj = self.world.object_state().position
             hand, _ = self.world.arm.ee_pose()
@@ -243,6 +245,7 @@ class Recorder:
                 "peak_qd_ratio": self.peak_qd,
                 "peak_qdd_ratio": self.peak_qdd,
                 "lateral_error": float(self.lateral_error),
+                "yaw_error": float(self.yaw_error),
                 "start_offset": env.start_offset,
                 **controller.metrics(),
                 **env.observer.stats(),
@@ -254,3 +257,18 @@ class Recorder:
                 **self.horizon_errors,
             }
         )
+
+
+def grasp_yaw_error(world) -> float:
+    """How far the gripper's yaw is from the one the object's grasp needs (degrees, modulo the grasp's symmetry:
+    a quarter turn for the cube, a half turn otherwise), from the simulator's truth; NaN without a grasp."""
+    from dgrasp.controllers.reference import grasp_yaw
+    from dgrasp.grasp import Grasp
+
+    grasp = world.grasp
+    if not isinstance(grasp, Grasp):
+        return NAN
+    period = math.pi / 2 if grasp.symmetric else math.pi
+    _, quat = world.arm.ee_pose()
+    needed = world.object_state().yaw + grasp.yaw_offset
+    return abs(math.degrees(math.remainder(grasp_yaw(quat) - needed, period)))

@@ -55,7 +55,7 @@ class GroundTruthObserver(_Observer):
         noise = self.rng.normal(0.0, self.noise_std, 2) if self.noise_std > 0 else np.zeros(2)
         x, y = state.position[:2] + noise
         self.errors.append(float(np.hypot(*noise)))
-        return Observation(state.t, float(x), float(y), state.t)
+        return Observation(state.t, float(x), float(y), state.t, float(state.yaw))
 
 
 ACQUIRE_SCALE = 4  # the full view that (re)acquires the object is rendered at 1/ACQUIRE_SCALE of each side
@@ -88,7 +88,7 @@ class CameraObserver(_Observer):
         self.measured = spec.planner.compute_time == "measured"
         self.noise_std, self.rng = spec.observer.noise_std, rng
         self.surfaces = (world.table, world.carrier.body)
-        self.radius = 0.87 * spec.object.size + WINDOW_MARGIN  # a cube's half-diagonal and the margin (m)
+        self.radius = 0.87 * spec.object.footprint + WINDOW_MARGIN  # a cube's half-diagonal and the margin (m)
         self.located: list[tuple[float, np.ndarray]] = []  # (t, centre) of the last two frames that located it
         self.seen: tuple[float, np.ndarray] | None = None  # (t, centre or rough position) of the last that showed it
         self.renders = {"window": 0, "coarse": 0, "full": 0}

@@ -151,7 +151,7 @@ def test_headings_follow_the_path():
 
 def test_a_straight_approach_passes_between_the_fingers_and_a_crossing_one_is_blocked():
     p = planner(always())
-    p.object_size, p.opening = 0.05, 0.08
+    p.object_half, p.opening = (0.025, 0.025), 0.08
     T = np.arange(0.0, 3.0, 0.01)
     straight = line(T)
     h = path_headings(straight)

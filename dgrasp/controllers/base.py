@@ -45,6 +45,7 @@ class Robot(Protocol):
     z_grasp: float
     t_pose: Callable[[np.ndarray], np.ndarray]
     finger_footprint: tuple[float, float]
+    grasp: Any  # the object's synthesised grasp (dgrasp/grasp.py Grasp), or Ungraspable
     ledger: Any  # the trial's ComputeLedger: read-only for controllers
 
     def reach(self, xy: np.ndarray, yaw: float) -> Any: ...  # a candidate's grasp plan, within planner.ik_timeout
@@ -135,6 +136,32 @@ class Controller(ABC):
     @abstractmethod
     def act(self, step: StepResult) -> Command | Sequence[Command] | None:
         """Decide after a step; return what to do next (None: carry on)."""
+
+    def take_grasp(self, robot) -> bool:
+        """Adopt the robot's synthesised grasp of the object (dgrasp/grasp.py): `grasp`, `t_gripper` and the yaw
+        estimator `yaws`. False, the trial finished as `ungraspable`, when there is none."""
+        from dgrasp.grasp import Ungraspable
+        from dgrasp.predict.yaw import YawOffset
+        from dgrasp.timing import gripper_close_time
+
+        self.grasp = robot.grasp
+        if isinstance(self.grasp, Ungraspable):
+            self.finish(Failure.UNGRASPABLE, self.grasp.detail)
+            return False
+        g = self.spec.gripper
+        width = self.spec.object.size if self.grasp.symmetric else self.grasp.width
+        self.t_gripper = gripper_close_time(g.max_opening, width, g.velocity)
+        self.yaws = None if self.grasp.symmetric else YawOffset(self.grasp.yaw_offset)
+        return True
+
+    def observe_yaws(self, step: StepResult) -> None:
+        if self.yaws is not None:
+            for obs in step.observations:
+                self.yaws.update(obs.t, obs.yaw)
+
+    def yaw_offset(self, predict) -> float:
+        """Grasp yaw minus the predicted heading (rad): 0 for the cube, whose grasp follows the heading."""
+        return 0.0 if self.yaws is None else self.yaws.estimate(predict)
 
     def finish(self, failure: Failure | None, detail: str = "") -> None:
         if self.outcome is None:

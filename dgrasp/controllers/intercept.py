@@ -16,7 +16,6 @@ from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, InterceptPlanner
 from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
 from dgrasp.predict.setup import predictor_for
-from dgrasp.timing import gripper_close_time
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
@@ -29,7 +28,6 @@ class InterceptController(Controller):
     def __init__(self, spec):
         super().__init__(spec)
         self.predictor = predictor_for(spec)
-        self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
         self.plan: InterceptPlan | None = None  # committed
         self.pending: InterceptPlan | None = None  # planned, being thought about
         self.observed = 0
@@ -58,6 +56,8 @@ class InterceptController(Controller):
 
     def reset(self, robot, first: StepResult):
         self.robot = robot
+        if not self.take_grasp(robot):
+            return None
         self.hold_q = np.asarray(robot.q_pregrasp, dtype=float)
         self.planner = self._planner(robot)
         return self.act(first)
@@ -65,6 +65,7 @@ class InterceptController(Controller):
     def observe(self, step: StepResult) -> None:
         for obs in step.observations:
             self.predictor.update(obs.t, obs.x, obs.y)
+        self.observe_yaws(step)
 
     def act(self, step: StepResult):
         """Run the state machine at the step's time until a state needs the world to move on."""
@@ -143,6 +144,7 @@ class InterceptController(Controller):
         self.observed = p.n
         if np.isnan(self.t_converged):
             self.t_converged = t
+        self.planner.yaw_offset = self.yaw_offset(p.predict)
         plan = self.planner.plan(t, p.predict)
         self.plans += 1
         self.candidates += len(plan.candidates)
@@ -245,7 +247,9 @@ class InterceptController(Controller):
     def _planner(self, robot) -> InterceptPlanner:
         spec, p = self.spec, self.spec.planner
         (x0, x1), (y0, y1) = spec.scene.table_x, spec.scene.table_y
-        margin = spec.object.size
+        margin = spec.object.footprint
+        grasp = self.grasp
+        half = (spec.object.size / 2,) * 2 if grasp.symmetric else tuple(grasp.half)
 
         def in_workspace(points: np.ndarray) -> np.ndarray:
             x, y = points[:, 0], points[:, 1]
@@ -262,7 +266,7 @@ class InterceptController(Controller):
             reach=robot.reach,
             compute=robot.ledger,
             in_workspace=in_workspace,
-            object_size=spec.object.size,
+            object_half=half,
             opening=spec.gripper.max_opening,
             finger=robot.finger_footprint,
         )

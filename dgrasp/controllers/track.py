@@ -15,14 +15,21 @@ import math
 import numpy as np
 
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
-from dgrasp.controllers.reference import Carry, HeightSchedule, Target, grasp_yaw, nearest_equivalent, object_motion
+from dgrasp.controllers.reference import (
+    SYMMETRY,
+    Carry,
+    HeightSchedule,
+    Target,
+    grasp_yaw,
+    nearest_equivalent,
+    object_motion,
+)
 from dgrasp.controllers.servo import Servo
 from dgrasp.failures import Failure
 from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
 from dgrasp.motion import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.setup import predictor_for
-from dgrasp.timing import gripper_close_time
 
 SETTLE = 0.1  # s after the fingers reach the object's width before the lift
 LIFT_HOLD = 0.3  # s held at lift height before judging
@@ -61,7 +68,8 @@ class TrackController(Controller):
         super().__init__(spec)
         self.cfg = spec.controller.track
         self.predictor = track_predictor(spec)
-        self.t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
+        self.offset = 0.0  # grasp yaw minus predicted heading (rad), re-estimated after new observations
+        self._offset_at = -1  # predictor.n of that estimate
         self.t_converged = math.nan
         self.t_meet = math.nan
         self.meet_xy = None
@@ -81,6 +89,9 @@ class TrackController(Controller):
 
     def reset(self, robot, first: StepResult):
         self.robot = robot
+        if not self.take_grasp(robot):
+            return None
+        self.period = SYMMETRY if self.grasp.symmetric else math.pi
         self.servo = Servo(robot, robot.q_pregrasp)
         tr, arm = self.cfg, self.spec.arm
         self.height = HeightSchedule(
@@ -91,6 +102,7 @@ class TrackController(Controller):
     def observe(self, step: StepResult) -> None:
         for obs in step.observations:
             self.predictor.update(obs.t, obs.x, obs.y)
+        self.observe_yaws(step)
 
     def act(self, step: StepResult):
         out: list = []
@@ -243,7 +255,7 @@ class TrackController(Controller):
             return True
         position, quaternion = self.robot.forward(self.robot.joint_positions())
         yaw = grasp_yaw(quaternion)
-        target_yaw = nearest_equivalent(target.yaw, yaw)  # any quarter turn grasps the cube
+        target_yaw = nearest_equivalent(target.yaw, yaw, self.period)  # any quarter turn grasps the cube
         error = target.xyz - position
         if self.carry is None:
             self.error = float(np.hypot(*error[:2]))
@@ -290,10 +302,12 @@ class TrackController(Controller):
             xy, v = self.carry.at(t)
             return Target(np.array([*xy, z]), np.array([*v, vz]), self.carry.yaw, 0.0)
         m = object_motion(self.predictor.predict, t)
-        yaw = nearest_equivalent(m.heading, self.yaw)
+        if self.yaws is not None and self._offset_at != self.predictor.n:  # new observations: a new estimate
+            self.offset, self._offset_at = self.yaw_offset(self.predictor.predict), self.predictor.n
+        yaw = nearest_equivalent(m.heading + self.offset, self.yaw, self.period)
         return Target(np.array([*m.xy, z]), np.array([*m.velocity, vz]), yaw, m.heading_rate)
 
     def _in_workspace(self, xyz: np.ndarray) -> bool:
         (x0, x1), (y0, y1) = self.spec.scene.table_x, self.spec.scene.table_y
-        m = self.spec.object.size
+        m = self.spec.object.footprint
         return bool(x0 + m < xyz[0] < x1 - m and y0 + m < xyz[1] < y1 - m)

@@ -75,7 +75,7 @@ class CarrierPlate(Carrier):
     def __init__(self, client: BulletClient, path: paths.Path, spec, dt: float):
         self.client, self.path, self.dt = client, path, dt
         self.z = spec.scene.belt_height / 2
-        half = spec.object.size / 2 + PLATE_MARGIN
+        half = spec.object.footprint / 2 + PLATE_MARGIN
         start_time = path.profile.start_time
         x, y = path.position(start_time)
         self.heading0 = float(path.heading(start_time))

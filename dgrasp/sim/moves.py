@@ -93,8 +93,12 @@ def object_in_grasp_frame(world: World) -> np.ndarray:
 def object_in_hand(world: World, spec: ExperimentSpec) -> bool:
     """Whether the object sits between the finger pads (within 1 cm sideways, 2 cm along the fingers)."""
     local = object_in_grasp_frame(world)
-    half = spec.object.size / 2
-    return bool(abs(local[0]) < half + 0.01 and abs(local[1]) < half + 0.01 and abs(local[2]) < half + 0.02)
+    grasp = world.grasp
+    if getattr(grasp, "symmetric", True):  # the cube, or an object without a grasp
+        hx = hy = hz = spec.object.size / 2
+    else:
+        (hx, hy), hz = grasp.half, grasp.height / 2
+    return bool(abs(local[0]) < hx + 0.01 and abs(local[1]) < hy + 0.01 and abs(local[2]) < hz + 0.02)
 
 
 def lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_grasp: float, step=None) -> MovePlan:
@@ -108,7 +112,7 @@ def lift(world: World, ik: IKSolver, spec: ExperimentSpec, xy, yaw: float, z_gra
 
 def held(world: World, spec: ExperimentSpec) -> bool:
     """Success: the object is above the carrier by at least half the lift and between the fingers."""
-    z = world.object_state().position[2] - world.surface_z - spec.object.size / 2
+    z = world.object_state().position[2] - world.surface_z - world.rest_z
     return bool(z >= spec.arm.lift_height / 2 and object_in_hand(world, spec))
 
 

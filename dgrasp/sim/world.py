@@ -11,11 +11,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from dgrasp import paths
 from dgrasp.sim.arm import Arm, new_client
+from dgrasp.grasp import Grasp, quaternion_matrix, start_yaw
 from dgrasp.sim.carriers import box, make_carrier
+from dgrasp.sim.objects import OBJECTS, object_grasp, rest_pose
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
 
@@ -106,6 +107,8 @@ class World:
         self.t = self.path.profile.start_time
         self.carrier = make_carrier(c, self.path, spec, self.dt)
         self.surface_z = spec.scene.belt_height
+        self.grasp = object_grasp(spec)
+        self.rest_quat, self.rest_z = rest_pose(spec.object)
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
         self.arm = Arm(
@@ -115,24 +118,28 @@ class World:
         self._built = c.saveState()  # what restart() restores
 
     def _object_start(self) -> tuple[list[float], tuple]:
-        """The object's pose at the path's start: position on the carrier (m) and quaternion."""
+        """The object's pose at the path's start: position on the carrier (m) and quaternion (its rest pose)."""
         x, y = self.path.position(self.t)
-        # A cube looks the same every quarter turn; the remainder also avoids an exact ±90° yaw, at which Bullet's
-        # box-box contact on the belt makes the cube creep 0.3 % fast and sink 0.6 mm.
-        yaw = math.remainder(float(self.path.heading(self.t)), math.pi / 2)
-        z = self.surface_z + self.spec.object.size / 2
-        return [float(x), float(y), z], self.client.getQuaternionFromEuler([0, 0, yaw])
+        heading = float(self.path.heading(self.t))
+        if self.spec.object.shape == "cube":
+            # A cube looks the same every quarter turn; the remainder also avoids an exact ±90° yaw, at which
+            # Bullet's box-box contact on the belt makes the cube creep 0.3 % fast and sink 0.6 mm.
+            yaw = math.remainder(heading, math.pi / 2)
+            z = self.surface_z + self.spec.object.size / 2
+            return [float(x), float(y), z], self.client.getQuaternionFromEuler([0, 0, yaw])
+        # laid narrow side across the motion (grasp.start_yaw); a turn of π/2 ± 1e-4 rad keeps clear of the box
+        # contact's creep at exactly ±90°, as the cube does
+        yaw = start_yaw(heading, self.grasp) if isinstance(self.grasp, Grasp) else 0.0
+        if abs(abs(yaw) - math.pi / 2) < 1e-4:
+            yaw += 1e-4
+        quat = self.client.multiplyTransforms(
+            [0, 0, 0], self.client.getQuaternionFromEuler([0, 0, yaw]), [0, 0, 0], self.rest_quat
+        )[1]
+        return [float(x), float(y), self.surface_z + self.rest_z], quat
 
     def _place_object(self) -> int:
-        c, size = self.client, self.spec.object.size
         position, quat = self._object_start()
-        shape = c.createCollisionShape(pb.GEOM_BOX, halfExtents=[size / 2] * 3)
-        visual = c.createVisualShape(pb.GEOM_BOX, halfExtents=[size / 2] * 3, rgbaColor=[0.85, 0.15, 0.1, 1])
-        body = c.createMultiBody(self.spec.object.mass, shape, visual, position, quat)
-        c.changeDynamics(
-            body, -1, lateralFriction=self.spec.object.friction, spinningFriction=0.001, rollingFriction=0.0
-        )
-        return body
+        return OBJECTS[self.spec.object.shape].create(self.client, self.spec.object, position, quat)
 
     def restart(self, spec: ExperimentSpec, start_offset: float = 0.0) -> None:
         """Make this world what `World(spec, start_offset)` would build, for a spec that differs from the one it was
@@ -201,9 +208,14 @@ class World:
     # -- state ---------------------------------------------------------------------------------------------
 
     def object_state(self) -> ObjectState:
+        """`yaw` is the object frame's (the rest pose turned about z): the body's yaw for shapes that rest as built."""
         pos, quat = self.client.getBasePositionAndOrientation(self.object)
         vel, _ = self.client.getBaseVelocity(self.object)
-        yaw = self.client.getEulerFromQuaternion(quat)[2]
+        if self.rest_quat == (0.0, 0.0, 0.0, 1.0):
+            yaw = self.client.getEulerFromQuaternion(quat)[2]
+        else:
+            m = quaternion_matrix(quat) @ quaternion_matrix(self.rest_quat).T
+            yaw = math.atan2(m[1, 0], m[0, 0])
         return ObjectState(self.t, np.array(pos), float(yaw), np.array(vel), np.array(quat))
 
     def contacts(self, a: int, b: int, link_a: int | None = None) -> list:

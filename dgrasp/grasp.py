@@ -1,0 +1,154 @@
+"""Top-down antipodal grasps from an object's collision geometry (pure numpy).
+
+The object frame is the object's body frame at rest on the carrier, turned so that its rest yaw is zero: z up,
+origin at the body's origin (its centre of mass). Angles are in the table plane (rad). A grasp closes the fingers
+along `angle` (the object frame's closing direction); the grasp frame's yaw is the closing direction minus a quarter
+turn (the fingers close along the grasp frame's y axis, dgrasp/motion.py), so
+
+    grasp yaw = object yaw + angle − π/2   (mod π: a parallel gripper is symmetric).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CLEARANCE = 0.008  # m each side between a finger and the object when the gripper is open
+FINGER_REACH = 0.04  # m: how far below the top of an object the finger pads' centre may go (finger length)
+PAD_FLOOR = 0.012  # m: the pads' centre stays this high above the carrier (fingertips clear of it)
+SAMPLED_ANGLES = 180  # closing directions tried besides the hull's edge normals
+LIFT_SAFETY = 1.5  # the grip's friction must hold this many times the object's weight
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A top-down grasp in the object frame.
+
+    `angle` closing direction (rad, in [0, π)); `width` the object's width along it about the body origin (m, twice
+    the farthest extent: the fingers close symmetrically about the grasp point); `z` grasp-frame height above the
+    carrier surface (m); `height` the object's height (m); `half` the footprint's half-extents along the grasp
+    frame's x axis and along the closing direction (m); `symmetric` a four-fold footprint (the cube), which any
+    quarter turn grasps, so the grasp yaw follows the path's heading.
+    """
+
+    angle: float
+    width: float
+    z: float
+    height: float
+    half: tuple[float, float]
+    symmetric: bool = False
+
+    @property
+    def yaw_offset(self) -> float:
+        """Grasp yaw minus object yaw (rad)."""
+        return self.angle - np.pi / 2
+
+
+@dataclass(frozen=True)
+class Ungraspable:
+    """No top-down grasp fits: why, in words."""
+
+    detail: str
+
+
+def convex_hull_2d(points) -> np.ndarray:
+    """The convex hull of points in the plane, counter-clockwise, without repeated or collinear points
+    (Andrew's monotone chain)."""
+    p = np.unique(np.round(np.asarray(points, dtype=float)[:, :2], 12), axis=0)
+    if len(p) < 3:
+        return p
+
+    def chain(pts):
+        out: list = []
+        for q in pts:
+            while len(out) >= 2 and _cross(out[-1] - out[-2], q - out[-2]) <= 0:
+                out.pop()
+            out.append(q)
+        return out[:-1]
+
+    return np.array(chain(p) + chain(p[::-1]))
+
+
+def _cross(a, b) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def closing_directions(hull: np.ndarray) -> np.ndarray:
+    """Candidate closing directions (rad, [0, π)): every hull edge's normal (where a hull's width is narrowest) and
+    SAMPLED_ANGLES evenly spaced ones."""
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.mod(np.arctan2(edges[:, 0], -edges[:, 1]), np.pi)
+    return np.concatenate([normals, np.linspace(0.0, np.pi, SAMPLED_ANGLES, endpoint=False)])
+
+
+def symmetric_extent(hull: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """For each direction, the hull's farthest extent from the origin along it (m)."""
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.abs(hull @ u.T).max(axis=0)
+
+
+def synthesize(
+    vertices,
+    opening: float,
+    clearance: float = CLEARANCE,
+    symmetric: bool = False,
+) -> Grasp | Ungraspable:
+    """The narrowest top-down grasp of an object whose collision shape has `vertices` (N × 3, object frame, m, the
+    lowest on the carrier surface at z = min z) that fits a gripper opening `opening` (m) with `clearance` each side.
+
+    The convex hull is projected onto the table plane; among its edge normals and sampled directions the one with
+    the smallest width about the origin is chosen; the grasp height is half the object's height, but no more than
+    FINGER_REACH below its top and no less than PAD_FLOOR.
+    """
+    v = np.asarray(vertices, dtype=float)
+    hull = convex_hull_2d(v)
+    if len(hull) < 3:
+        return Ungraspable("the collision shape has no area seen from above")
+    angles = closing_directions(hull)
+    widths = 2 * symmetric_extent(hull, angles)
+    best = int(np.argmin(np.round(widths, 9)))
+    width, angle = float(widths[best]), float(angles[best])
+    room = opening - 2 * clearance
+    if width > room:
+        return Ungraspable(
+            f"narrowest top-down width {width * 100:.1f} cm exceeds the opening {opening * 100:.1f} cm less "
+            f"{clearance * 1000:.0f} mm clearance each side"
+        )
+    bottom, top = float(v[:, 2].min()), float(v[:, 2].max())
+    height = top - bottom
+    z = max(height / 2, height - FINGER_REACH, PAD_FLOOR)
+    across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
+    return Grasp(angle, width, z, height, (across, width / 2), symmetric)
+
+
+def too_heavy(mass: float, friction: float, force: float, g: float = 9.81) -> str:
+    """Why two fingers squeezing with `force` (N) cannot lift `mass` (kg) at friction `friction`, or ""."""
+    hold = 2 * friction * force
+    need = LIFT_SAFETY * mass * g
+    if hold < need:
+        return f"the grip holds {hold:.1f} N by friction, less than {LIFT_SAFETY:g} × the weight ({need:.1f} N)"
+    return ""
+
+
+def grasp_yaw(object_yaw: float, grasp: Grasp) -> float:
+    """The grasp frame's yaw (rad) that closes along the grasp's direction on an object at `object_yaw`."""
+    return float(object_yaw + grasp.yaw_offset)
+
+
+def start_yaw(heading: float, grasp: Grasp) -> float:
+    """The object's yaw (rad) at which its grasp closes across the motion (grasp yaw = heading): how objects are
+    laid on the carrier, narrow side across it."""
+    return float(np.remainder(heading - grasp.yaw_offset + np.pi / 2, np.pi) - np.pi / 2)
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    """Rotation matrix of a quaternion (x, y, z, w)."""
+    x, y, z, w = (float(c) for c in q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )

@@ -1,0 +1,203 @@
+"""The objects a trial can grasp, one class per `object.shape`, chosen through OBJECTS.
+
+Each says what its collision shape is (vertices in the body frame, for grasp synthesis: dgrasp/grasp.py) and how
+to create its body. An object rests on the carrier before observation starts: shapes that may tip (meshes) are
+settled once per process in a private client on a flat floor, and every trial places the object in that rest
+pose, at rest; the object frame is the rest pose with its yaw taken out (dgrasp/grasp.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from dgrasp.grasp import CLEARANCE, Grasp, Ungraspable, quaternion_matrix, synthesize, too_heavy
+from dgrasp.sim.arm import new_client
+
+CYLINDER_SIDES = 64  # polygon standing for a cylinder's hull
+SETTLE_S = 1.5  # s of physics for a mesh object to come to rest on the floor
+SETTLE_DROP = 0.002  # m above the floor a mesh object is released from
+COLOR = (0.85, 0.15, 0.1, 1)
+
+
+class ObjectModel:
+    """One shape. `vertices(obj)`: its collision shape's vertices in the body frame (m); `create(client, obj,
+    position, quat)`: the body, with the spec's mass and friction."""
+
+    symmetric = False  # four-fold footprint: any quarter turn grasps it
+    settles = False  # may come to rest in another orientation than it is created in
+
+    def vertices(self, obj) -> np.ndarray:
+        raise NotImplementedError
+
+    def create(self, client, obj, position, quat) -> int:
+        raise NotImplementedError
+
+
+class Box(ObjectModel):
+    def half_extents(self, obj) -> list[float]:
+        return [d / 2 for d in obj.dims]
+
+    def vertices(self, obj) -> np.ndarray:
+        h = np.asarray(self.half_extents(obj))
+        return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+
+    def create(self, client, obj, position, quat) -> int:
+        half = self.half_extents(obj)
+        shape = client.createCollisionShape(pb.GEOM_BOX, halfExtents=half)
+        visual = client.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=list(COLOR))
+        return _with_dynamics(client, client.createMultiBody(obj.mass, shape, visual, position, quat), obj)
+
+
+class Cube(Box):
+    symmetric = True
+
+    def half_extents(self, obj) -> list[float]:
+        return [obj.size / 2] * 3
+
+
+class Cylinder(ObjectModel):
+    def vertices(self, obj) -> np.ndarray:
+        a = np.linspace(0.0, 2 * np.pi, CYLINDER_SIDES, endpoint=False)
+        ring = np.stack([obj.radius * np.cos(a), obj.radius * np.sin(a)], axis=1)
+        return np.concatenate([np.c_[ring, np.full(len(a), z)] for z in (-obj.height / 2, obj.height / 2)])
+
+    def create(self, client, obj, position, quat) -> int:
+        shape = client.createCollisionShape(pb.GEOM_CYLINDER, radius=obj.radius, height=obj.height)
+        visual = client.createVisualShape(pb.GEOM_CYLINDER, radius=obj.radius, length=obj.height, rgbaColor=COLOR)
+        return _with_dynamics(client, client.createMultiBody(obj.mass, shape, visual, position, quat), obj)
+
+
+class Mesh(ObjectModel):
+    """A URDF whose base link's collision shape is one mesh (OBJ), scaled by `object.scale`."""
+
+    settles = True
+
+    def urdf_path(self, obj) -> Path:
+        given = Path(obj.urdf)
+        return given if given.exists() else Path(pybullet_data.getDataPath()) / obj.urdf
+
+    def vertices(self, obj) -> np.ndarray:
+        return urdf_vertices(self.urdf_path(obj)) * obj.scale
+
+    def create(self, client, obj, position, quat) -> int:
+        body = client.loadURDF(str(self.urdf_path(obj)), position, quat, globalScaling=obj.scale)
+        v = self.vertices(obj)
+        e = v.max(axis=0) - v.min(axis=0)  # the URDFs' inertias are placeholders: those of the bounding box
+        inertia = obj.mass / 12 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
+        client.changeDynamics(body, -1, mass=obj.mass, localInertiaDiagonal=inertia.tolist())
+        return _with_dynamics(client, body, obj)
+
+
+class RandomUrdf(Mesh):
+    """One of pybullet_data's 1000 procedurally generated objects, random_urdfs/NNN/NNN.urdf."""
+
+    def urdf_path(self, obj) -> Path:
+        return Path(pybullet_data.getDataPath()) / "random_urdfs" / f"{obj.index:03d}" / f"{obj.index:03d}.urdf"
+
+
+OBJECTS: dict[str, ObjectModel] = {
+    "cube": Cube(),
+    "cuboid": Box(),
+    "cylinder": Cylinder(),
+    "mesh": Mesh(),
+    "random_urdf": RandomUrdf(),
+}
+
+
+def _with_dynamics(client, body: int, obj) -> int:
+    client.changeDynamics(body, -1, lateralFriction=obj.friction, spinningFriction=0.001, rollingFriction=0.0)
+    return body
+
+
+def urdf_vertices(path: Path) -> np.ndarray:
+    """The vertices (m) of a URDF base link's collision meshes in the body frame PyBullet uses (the inertial frame),
+    each mesh scaled and placed by its origin."""
+    link = ET.parse(path).getroot().find("link")
+    inertial = _origin(link.find("inertial"))[0]
+    out = []
+    for collision in link.findall("collision"):
+        mesh = collision.find("geometry/mesh")
+        if mesh is None:
+            continue
+        scale = np.array([float(s) for s in mesh.get("scale", "1 1 1").split()])
+        xyz, rotation = _origin(collision)
+        v = obj_vertices(path.parent / mesh.get("filename")) * scale
+        out.append(v @ rotation.T + xyz - inertial)
+    if not out:
+        raise ValueError(f"{path}: no collision mesh in its first link")
+    return np.concatenate(out)
+
+
+def _origin(element) -> tuple[np.ndarray, np.ndarray]:
+    origin = element.find("origin") if element is not None else None
+    xyz = np.array([float(s) for s in origin.get("xyz", "0 0 0").split()]) if origin is not None else np.zeros(3)
+    r, p, y = [float(s) for s in origin.get("rpy", "0 0 0").split()] if origin is not None else (0.0, 0.0, 0.0)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    return xyz, rz @ ry @ rx
+
+
+def obj_vertices(path: Path) -> np.ndarray:
+    """The vertices of a Wavefront OBJ file (its `v x y z` lines)."""
+    rows = [line.split()[1:4] for line in path.read_text().splitlines() if line.startswith("v ")]
+    return np.array(rows, dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
+    from dgrasp.spec.schema import ObjectSpec
+
+    obj = ObjectSpec.model_validate_json(obj_json)
+    model = OBJECTS[shape]
+    if not model.settles:
+        return (0.0, 0.0, 0.0, 1.0), float(-model.vertices(obj)[:, 2].min())
+    client = new_client()
+    try:
+        client.setGravity(0, 0, -9.81)
+        client.setTimeStep(1 / 240)
+        floor = client.createCollisionShape(pb.GEOM_BOX, halfExtents=[1, 1, 0.05])
+        client.createMultiBody(0, floor, -1, [0, 0, -0.05])
+        z0 = float(-model.vertices(obj)[:, 2].min()) + SETTLE_DROP
+        body = model.create(client, obj, [0, 0, z0], [0, 0, 0, 1])
+        for _ in range(int(SETTLE_S * 240)):
+            client.stepSimulation()
+        pos, quat = client.getBasePositionAndOrientation(body)
+    finally:
+        client.disconnect()
+    m = quaternion_matrix(quat)
+    yaw = math.atan2(m[1, 0], m[0, 0])
+    untwisted = pb.getQuaternionFromEuler([0, 0, -yaw])
+    q = pb.multiplyTransforms([0, 0, 0], untwisted, [0, 0, 0], quat)[1]
+    return tuple(float(c) for c in q), float(pos[2])
+
+
+def rest_pose(obj) -> tuple[tuple[float, ...], float]:
+    """The object's rest orientation with zero yaw (quaternion x, y, z, w) and its body origin's height above the
+    surface it rests on (m)."""
+    return _rest(obj.model_dump_json(), obj.shape)
+
+
+def rest_vertices(obj) -> np.ndarray:
+    """The collision shape's vertices in the object frame (the rest pose, yaw zero), the body origin at 0 (m)."""
+    quat, _ = rest_pose(obj)
+    return OBJECTS[obj.shape].vertices(obj) @ quaternion_matrix(quat).T
+
+
+def object_grasp(spec) -> Grasp | Ungraspable:
+    """The grasp that dgrasp/grasp.py synthesises for the spec's object and gripper, or why there is none."""
+    obj, g = spec.object, spec.gripper
+    heavy = too_heavy(obj.mass, obj.friction, g.force)
+    if heavy:
+        return Ungraspable(heavy)
+    symmetric = OBJECTS[obj.shape].symmetric  # the cube keeps its own rule: an edge under the opening (the spec's)
+    clearance = 0.0 if symmetric else CLEARANCE
+    return synthesize(rest_vertices(obj), g.max_opening, clearance, symmetric=symmetric)
