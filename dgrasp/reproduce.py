@@ -32,6 +32,43 @@ COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
 COST_SETS = ("planner.ik_timeout=2",)
 
 
+# The object study (issue 18): shapes beyond the cube at 0.2 m/s, and random_urdfs drawn by a fixed seed at a scale
+# that lets most fit the Panda's 8 cm opening (at 0.6, 18 of these 20 do; the other two are refused as ungraspable).
+OBJECT_SETS = {
+    "cuboid": ("object.shape=cuboid", "object.dims=[0.03,0.06,0.05]"),
+    "cylinder": ("object.shape=cylinder", "object.radius=0.025", "object.height=0.08"),
+    "duck": ("object.shape=mesh", "object.urdf=duck_vhacd.urdf"),
+}
+RANDOM_SEED, RANDOM_SCALE = 18, 0.6
+RANDOM_INDICES = (81, 122, 209, 276, 361, 392, 474, 559, 562, 574, 640, 688, 705, 735, 782, 855, 876, 951, 960, 998)
+RANDOM_SETS = ("object.shape=random_urdf", f"object.index={RANDOM_INDICES[0]}", f"object.scale={RANDOM_SCALE}")
+OBJECT_TRIALS = 4  # per setting: the study shows which objects work; the floors are measured apart (README)
+
+
+def random_indices(seed: int = RANDOM_SEED, n: int = 20) -> tuple[int, ...]:
+    """The random_urdfs of the object study: n of pybullet_data's 1000, drawn by `seed` (RANDOM_INDICES)."""
+    import numpy as np
+
+    return tuple(sorted(int(i) for i in np.random.default_rng(seed).choice(1000, n, replace=False)))
+
+
+def object_studies() -> tuple[Study, ...]:
+    linear = tuple(
+        Study("linear.yaml", f"objects/{name}-linear", (CONTROLLERS,), ("path.speed=0.2", *sets), OBJECT_TRIALS)
+        for name, sets in OBJECT_SETS.items()
+    )
+    circular = Study(
+        "circular.yaml",
+        "objects/cuboid-circular",
+        (CONTROLLERS,),
+        ("path.speed=0.2", *OBJECT_SETS["cuboid"]),
+        OBJECT_TRIALS,
+    )
+    grid = "object.index=" + ",".join(map(str, RANDOM_INDICES))
+    randoms = Study("linear.yaml", "objects/random-linear", (grid,), ("path.speed=0.2", *RANDOM_SETS), 2)
+    return (*linear, circular, randoms)
+
+
 @dataclass(frozen=True)
 class Study:
     """One evaluation: a spec, grid options, and the run folder under results/."""
@@ -59,6 +96,7 @@ STUDIES = (
     Study("circular.yaml", "camera-circular", (), CAMERA),
     Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
 )
+STUDIES += object_studies()
 
 
 FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower bound of 0.992

@@ -19,6 +19,7 @@ import pybullet_data
 
 from dgrasp.grasp import CLEARANCE, Grasp, Ungraspable, quaternion_matrix, synthesize, too_heavy
 from dgrasp.sim.arm import new_client
+from dgrasp.spec.objects import mesh_urdf
 
 CYLINDER_SIDES = 64  # polygon standing for a cylinder's hull
 SETTLE_S = 1.5  # s of physics for a mesh object to come to rest on the floor
@@ -80,14 +81,15 @@ class Mesh(ObjectModel):
     settles = True
 
     def urdf_path(self, obj) -> Path:
-        given = Path(obj.urdf)
-        return given if given.exists() else Path(pybullet_data.getDataPath()) / obj.urdf
+        return mesh_urdf(obj.urdf) or Path(pybullet_data.getDataPath()) / obj.urdf
 
     def vertices(self, obj) -> np.ndarray:
         return urdf_vertices(self.urdf_path(obj)) * obj.scale
 
     def create(self, client, obj, position, quat) -> int:
         body = client.loadURDF(str(self.urdf_path(obj)), position, quat, globalScaling=obj.scale)
+        # loadURDF places the link frame; the body's pose is its inertial frame's, as a reused world resets it
+        client.resetBasePositionAndOrientation(body, position, built_orientation(client, quat))
         v = self.vertices(obj)
         e = v.max(axis=0) - v.min(axis=0)  # the URDFs' inertias are placeholders: those of the bounding box
         inertia = obj.mass / 12 * np.array([e[1] ** 2 + e[2] ** 2, e[0] ** 2 + e[2] ** 2, e[0] ** 2 + e[1] ** 2])
@@ -109,6 +111,30 @@ OBJECTS: dict[str, ObjectModel] = {
     "mesh": Mesh(),
     "random_urdf": RandomUrdf(),
 }
+
+
+def built_orientation(client, quat) -> tuple[float, float, float, float]:
+    """The orientation a body created at `quat` holds: createMultiBody stores it through a rotation matrix
+    (btMatrix3x3::getRotation, double precision), resetBasePositionAndOrientation as given, and the two differ in the
+    last bits for about half of all yaws. Passing a pose through this makes a reset body equal a new one."""
+    m = client.getMatrixFromQuaternion(quat)  # row-major 3 x 3
+    trace = m[0] + m[4] + m[8]
+    q = [0.0, 0.0, 0.0, 0.0]
+    if trace > 0.0:
+        s = math.sqrt(trace + 1.0)
+        q[3] = s * 0.5
+        s = 0.5 / s
+        q[0], q[1], q[2] = (m[7] - m[5]) * s, (m[2] - m[6]) * s, (m[3] - m[1]) * s
+        return tuple(q)
+    i = (2 if m[4] < m[8] else 1) if m[0] < m[4] else (2 if m[0] < m[8] else 0)
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = math.sqrt(m[4 * i] - m[4 * j] - m[4 * k] + 1.0)
+    q[i] = s * 0.5
+    s = 0.5 / s
+    q[3] = (m[3 * k + j] - m[3 * j + k]) * s
+    q[j] = (m[3 * j + i] + m[3 * i + j]) * s
+    q[k] = (m[3 * k + i] + m[3 * i + k]) * s
+    return tuple(q)
 
 
 def _with_dynamics(client, body: int, obj) -> int:
@@ -154,7 +180,7 @@ def obj_vertices(path: Path) -> np.ndarray:
 
 @functools.lru_cache(maxsize=64)
 def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
-    from dgrasp.spec.schema import ObjectSpec
+    from dgrasp.spec.objects import ObjectSpec
 
     obj = ObjectSpec.model_validate_json(obj_json)
     model = OBJECTS[shape]

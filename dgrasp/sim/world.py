@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from dgrasp import paths
-from dgrasp.sim.arm import Arm, new_client
 from dgrasp.grasp import Grasp, quaternion_matrix, start_yaw
+from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.carriers import box, make_carrier
-from dgrasp.sim.objects import OBJECTS, object_grasp, rest_pose
+from dgrasp.sim.objects import OBJECTS, built_orientation, object_grasp, rest_pose
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
 
@@ -40,30 +40,6 @@ class ObjectState:
     yaw: float
     velocity: np.ndarray
     quaternion: np.ndarray
-
-
-def built_orientation(client, quat) -> tuple[float, float, float, float]:
-    """The orientation a body created at `quat` holds: createMultiBody stores it through a rotation matrix
-    (btMatrix3x3::getRotation, double precision), resetBasePositionAndOrientation as given, and the two differ in the
-    last bits for about half of all yaws. Passing a pose through this makes a reset body equal a new one."""
-    m = client.getMatrixFromQuaternion(quat)  # row-major 3 x 3
-    trace = m[0] + m[4] + m[8]
-    q = [0.0, 0.0, 0.0, 0.0]
-    if trace > 0.0:
-        s = math.sqrt(trace + 1.0)
-        q[3] = s * 0.5
-        s = 0.5 / s
-        q[0], q[1], q[2] = (m[7] - m[5]) * s, (m[2] - m[6]) * s, (m[3] - m[1]) * s
-        return tuple(q)
-    i = (2 if m[4] < m[8] else 1) if m[0] < m[4] else (2 if m[0] < m[8] else 0)
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = math.sqrt(m[4 * i] - m[4 * j] - m[4 * k] + 1.0)
-    q[i] = s * 0.5
-    s = 0.5 / s
-    q[3] = (m[3 * k + j] - m[3 * j + k]) * s
-    q[j] = (m[3 * j + i] + m[3 * i + j]) * s
-    q[k] = (m[3 * k + i] + m[3 * i + k]) * s
-    return tuple(q)
 
 
 class World:

@@ -1,0 +1,90 @@
+"""Objects beyond the cube in the simulator: every shape of the object study rests still on a stopped belt, a
+reused world stays a new one for a mesh, the synthesised grasp matches the shape, a cuboid is grasped, and an
+object no grasp fits is refused before the trial."""
+
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from dgrasp import reproduce
+from dgrasp.cli import app
+from dgrasp.grasp import Grasp
+from dgrasp.spec import load_spec
+from dgrasp.trial import run_trial
+from tests.conftest import EXPERIMENTS
+
+pytestmark = pytest.mark.sim
+LINEAR = EXPERIMENTS / "linear.yaml"
+SHAPES = {
+    **reproduce.OBJECT_SETS,
+    **{
+        f"random-{i}": ("object.shape=random_urdf", f"object.index={i}", f"object.scale={reproduce.RANDOM_SCALE}")
+        for i in reproduce.RANDOM_INDICES
+    },
+}
+
+
+def test_the_study_draws_its_random_objects_by_its_seed():
+    assert reproduce.random_indices() == reproduce.RANDOM_INDICES
+
+
+@pytest.mark.parametrize("chunk", range(3))
+def test_every_study_shape_sits_still_on_a_stopped_belt(chunk):
+    """Placed in its rest pose, each object moves less than 0.1 mm and turns less than 0.3° in 0.5 s on a belt
+    that does not move (the carrier is never updated)."""
+    from dgrasp.sim.world import World
+
+    for name in list(SHAPES)[chunk::3]:
+        with World(load_spec(LINEAR, SHAPES[name])) as world:
+            before = world.object_state()
+            for _ in range(120):
+                world.client.stepSimulation()
+            after = world.object_state()
+        moved = np.linalg.norm(after.position - before.position)
+        turned = abs(math.degrees(math.remainder(after.yaw - before.yaw, 2 * math.pi)))
+        assert moved < 1e-4 and turned < 0.3, f"{name}: moved {moved * 1000:.3f} mm, turned {turned:.3f}°"
+
+
+def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
+    from dgrasp.sim.world import World
+    from tests.test_world_reuse import trajectory
+
+    spec = load_spec(LINEAR, ["path.speed=0.3", *reproduce.OBJECT_SETS["duck"]])
+    with World(spec, start_offset=0.013) as used, World(spec, start_offset=-0.011) as new:
+        trajectory(used, 600)
+        used.restart(spec, start_offset=-0.011)
+        np.testing.assert_array_equal(trajectory(used, 200), trajectory(new, 200))
+
+
+def test_the_world_grasps_the_cuboid_across_its_narrow_side():
+    from dgrasp.sim.objects import object_grasp
+
+    grasp = object_grasp(load_spec(LINEAR, reproduce.OBJECT_SETS["cuboid"]))
+    assert isinstance(grasp, Grasp) and grasp.width == pytest.approx(0.03) and grasp.z == pytest.approx(0.025)
+    assert abs(math.remainder(grasp.angle, math.pi)) < 1e-9
+
+
+def test_a_cuboid_on_the_belt_is_grasped_at_its_yaw():
+    spec = load_spec(LINEAR, ["path.speed=0.2", *reproduce.OBJECT_SETS["cuboid"]])
+    row = run_trial(spec, 0)
+    assert row.success, (row.failure_reason, row.detail)
+    assert row.yaw_error < 3.0
+
+
+def test_an_object_wider_than_the_opening_is_refused_before_the_trial():
+    spec = load_spec(LINEAR, ["object.shape=cuboid", "object.dims=[0.09,0.09,0.05]"])
+    row = run_trial(spec, 0)
+    assert row.failure_reason == "ungraspable" and "exceeds the opening" in row.detail
+    assert row.sim_s < 0.1  # refused before anything moved
+
+
+def test_a_bad_object_key_is_one_line_naming_file_and_key(tmp_path):
+    spec = tmp_path / "bad.yaml"
+    spec.write_text("object: {shape: cylinder, radius: 0.02}\n")
+    result = CliRunner().invoke(app, ["evaluate", str(spec), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(spec) in lines[0] and "object.height" in lines[0]
+    assert not (tmp_path / "out").exists()
