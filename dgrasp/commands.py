@@ -90,6 +90,9 @@ def evaluate(a: EvaluateArgs) -> int:
         typer.echo(f"interrupted; finished trials are kept. Resume with:\n  {result.resume_command}", err=True)
         return 130
     typer.echo(engine.summary_text(result.summary))
+    refused = refused_text(out_dir / "trials.csv")
+    if refused:
+        typer.echo(refused)
     if result.all_errored:
         typer.echo(
             f"dgrasp evaluate: all {result.ran} trials errored ({result.first_error}); see {out_dir}/trials.csv",
@@ -97,6 +100,19 @@ def evaluate(a: EvaluateArgs) -> int:
         )
         return 1
     return 0
+
+
+def refused_text(trials_csv: Path) -> str:
+    """How many trials were refused before they ran because no grasp fits the object (`ungraspable`), or ""."""
+    import pandas as pd
+
+    if not trials_csv.is_file():
+        return ""
+    frame = pd.read_csv(trials_csv, keep_default_na=False)
+    refused = frame[frame["failure_reason"] == "ungraspable"]
+    if refused.empty:
+        return ""
+    return f"refused as ungraspable: {len(refused)} of {len(frame)} trials ({refused['detail'].iloc[0]})"
 
 
 def validate(spec_path: Path, sets: Sequence[str] | None, cache: Path | None = None) -> int:

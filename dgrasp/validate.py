@@ -35,12 +35,15 @@ def derived(spec: ExperimentSpec) -> list[tuple[str, str]]:
     seen = xy[on] if on.any() else xy[:1]
     start, first = path.position(-ramp), path.position(0.0)
     steps = len(np.arange(0.0, spec.planner.horizon + spec.planner.dt / 2, spec.planner.dt))
+    gripper = (
+        f"{t_gripper:.3f} s = (gripper.max_opening {spec.gripper.max_opening:g} − object.size "
+        f"{spec.object.size:g}) / gripper.velocity {spec.gripper.velocity:g}"
+        if spec.object.shape == "cube"
+        else f"(gripper.max_opening {spec.gripper.max_opening:g} − the width of the grasp synthesised for the "
+        f"{spec.object.shape}) / gripper.velocity {spec.gripper.velocity:g}"
+    )
     return [
-        (
-            "t_gripper",
-            f"{t_gripper:.3f} s = (gripper.max_opening {spec.gripper.max_opening:g} − object.size "
-            f"{spec.object.size:g}) / gripper.velocity {spec.gripper.velocity:g}",
-        ),
+        ("t_gripper", gripper),
         (
             "path extent on the table",
             f"x {seen[:, 0].min():+.3f} … {seen[:, 0].max():+.3f} m, y {seen[:, 1].min():+.3f} … "
