@@ -18,6 +18,7 @@ CLEARANCE = 0.008  # m each side between a finger and the object when the grippe
 FINGER_REACH = 0.04  # m: how far below the top of an object the finger pads' centre may go (finger length)
 PAD_FLOOR = 0.012  # m: the pads' centre stays this high above the carrier (fingertips clear of it)
 SAMPLED_ANGLES = 180  # closing directions tried besides the hull's edge normals
+ELONGATION = 1.5  # a footprint has a principal axis when its spread along it is this many times that across it
 LIFT_SAFETY = 1.5  # the grip's friction must hold this many times the object's weight
 
 
@@ -38,6 +39,7 @@ class Grasp:
     height: float
     half: tuple[float, float]
     symmetric: bool = False
+    axis: float = float("nan")  # the footprint's long axis in the object frame (rad, mod π); NaN when it has none
 
     @property
     def yaw_offset(self) -> float:
@@ -119,7 +121,21 @@ def synthesize(
     height = top - bottom
     z = max(height / 2, height - FINGER_REACH, PAD_FLOOR)
     across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
-    return Grasp(angle, width, z, height, (across, width / 2), symmetric)
+    return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull))
+
+
+def principal_axis(points, elongation: float = ELONGATION, weights=None) -> float:
+    """The direction (rad, in [0, π)) of the larger principal axis of points in the plane, or NaN when the larger
+    spread is under `elongation` times the smaller (no axis to see: a square, a disc)."""
+    p = np.asarray(points, dtype=float)[:, :2]
+    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=float)
+    d = p - np.average(p, axis=0, weights=w)
+    cov = (d * w[:, None]).T @ d / w.sum()
+    values, vectors = np.linalg.eigh(cov)
+    if not values[1] > elongation * max(values[0], 1e-18):
+        return float("nan")
+    major = vectors[:, 1]
+    return float(np.mod(np.arctan2(major[1], major[0]), np.pi))
 
 
 def too_heavy(mass: float, friction: float, force: float, g: float = 9.81) -> str:

@@ -9,6 +9,7 @@ an observation becomes available `cost` seconds after its sample.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -110,7 +111,13 @@ class CameraObserver(_Observer):
             x, y = np.array([x, y]) + self.rng.normal(0.0, self.noise_std, 2)
         truth = world.object_state().position
         self.errors.append(float(np.hypot(x - truth[0], y - truth[1])))
-        return Observation(world.t, float(x), float(y), world.t + cost)
+        return Observation(world.t, float(x), float(y), world.t + cost, self._yaw(world, sighting))
+
+    @staticmethod
+    def _yaw(world, sighting) -> float:
+        """The object's yaw (rad, mod π) from the top face's long axis and the object model's (NaN without)."""
+        model_axis = getattr(world.grasp, "axis", float("nan"))
+        return float(math.remainder(sighting.axis - model_axis, math.pi))
 
     def _look(self, world):
         """Locate the object in a window about its predicted position, else by (re)acquiring it."""

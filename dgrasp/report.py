@@ -34,6 +34,7 @@ from dgrasp.catalog import (
     trials_to_exceed,
     wilson_interval,
 )
+from dgrasp.catalog.objects import objects_section
 from dgrasp.compare import (
     BEHIND,
     TOLERANCE,
@@ -344,7 +345,7 @@ def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, 
         behind_section(compared),
         *filter(None, [powered_section(summary)]),
         own_section(sources, summary) if summary is not None or sources else NO_EVALUATIONS,
-        *filter(None, [compute_cost_section(sources)]),
+        *filter(None, [compute_cost_section(sources), objects_section(sources)]),
         failure_section(),
         "## Figures",
         figure_section(figures_dir, readme_dir, plots.figure_stems(sources)),

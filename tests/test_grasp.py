@@ -113,3 +113,15 @@ def test_no_yaw_seen_means_no_offset():
 def test_object_keys_are_checked_by_shape(sets, fragment):
     with pytest.raises(SpecError, match=fragment):
         with_overrides(ExperimentSpec(), sets)
+
+
+def test_the_long_axis_of_a_footprint():
+    from dgrasp.grasp import principal_axis
+
+    u, v = np.meshgrid(np.linspace(-0.03, 0.03, 13), np.linspace(-0.015, 0.015, 7))
+    for yaw in (0.0, 0.7, 2.5):
+        c, s = math.cos(yaw), math.sin(yaw)
+        p = np.c_[u.ravel() * c - v.ravel() * s, u.ravel() * s + v.ravel() * c]
+        assert same_direction(principal_axis(p), yaw)
+    assert math.isnan(principal_axis(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * 0.02))
+    assert synthesize(box(0.03, 0.06, 0.05), 0.08).axis == pytest.approx(math.pi / 2)

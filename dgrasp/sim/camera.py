@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from dgrasp.grasp import principal_axis
+
 TOP_BAND = 0.002  # lifted points this close to the highest belong to the top face (m)
 MIN_PIXELS = 12  # fewer object pixels than this: not seen
 
@@ -81,6 +83,7 @@ class Sighting:
     pixels: int
     reason: str = ""
     rough: np.ndarray | None = None
+    axis: float = float("nan")  # the top face's long axis (rad, mod π, table frame); NaN when it has none
 
 
 class Camera:
@@ -193,7 +196,7 @@ class Camera:
         weight = np.sum((points[top] - np.asarray(self.pose.eye)) ** 2, axis=1)
         centre = np.average(points[top], axis=0, weights=weight)
         centre[2] -= size / 2
-        return Sighting(centre, n, rough=rough)
+        return Sighting(centre, n, rough=rough, axis=principal_axis(points[top], weights=weight))
 
 
 def _edges_touched(mask: np.ndarray) -> list[str]:
