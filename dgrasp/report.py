@@ -345,12 +345,17 @@ def readme_text(sources: Sequence[Source], figures_dir: Path, readme_dir: Path, 
         behind_section(compared),
         *filter(None, [powered_section(summary)]),
         own_section(sources, summary) if summary is not None or sources else NO_EVALUATIONS,
-        *filter(None, [compute_cost_section(sources), objects_section(sources)]),
+        *filter(None, [compute_cost_section(sources), objects_section(sources, _picture(figures_dir, readme_dir))]),
         failure_section(),
         "## Figures",
         figure_section(figures_dir, readme_dir, plots.figure_stems(sources)),
     ]
     return "\n\n".join(parts) + "\n"
+
+
+def _picture(figures_dir: Path, readme_dir: Path) -> str | None:
+    png = figures_dir / "objects.png"
+    return _relative(png, readme_dir) if png.exists() else None
 
 
 def write_results_readme(

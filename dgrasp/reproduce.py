@@ -183,6 +183,24 @@ def run_media(results: Path = RESULTS) -> None:
         print(render.summary_text(info), flush=True)
 
 
+def run_object_figure(results: Path = RESULTS) -> Path:
+    """results/figures/objects.png: every object of the object study from above with its grasp."""
+    from dgrasp.figures.objects import plot_object_grasps
+    from dgrasp.grasp import convex_hull_2d
+    from dgrasp.sim.objects import object_grasp, rest_vertices
+
+    named = {
+        **OBJECT_SETS,
+        **{f"random {i:03d}": (*RANDOM_SETS[:1], f"object.index={i}", RANDOM_SETS[2]) for i in RANDOM_INDICES},
+    }
+    items = []
+    for name, sets in named.items():
+        spec = load_spec(EXPERIMENTS / "linear.yaml", sets)
+        items.append((name, convex_hull_2d(rest_vertices(spec.object)), object_grasp(spec)))
+    fig = plot_object_grasps(items, load_spec(EXPERIMENTS / "linear.yaml").gripper.max_opening)
+    return plots.save_figure(fig, results / "figures" / "objects")[0]
+
+
 def run_figures(results: Path = RESULTS) -> None:
     """The figures (`dgrasp plot results`), then results/README.md exactly as `dgrasp report results` writes it."""
     figures = results / "figures"
@@ -254,6 +272,7 @@ def main(argv: list[str] | None = None) -> int:
         run_study(study, where)
     if not (args.full or args.only):
         run_media(where.results)
+        print(f"{run_object_figure(where.results)} written", flush=True)
     run_figures(where.results)
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0

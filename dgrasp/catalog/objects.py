@@ -69,8 +69,9 @@ def objects_rows(sources: Sequence[Source]) -> list[tuple]:
     return rows
 
 
-def objects_section(sources: Sequence[Source]) -> str | None:
-    """## Objects: one row per object setting (successes, Wilson 95 % interval, mean yaw error at the close)."""
+def objects_section(sources: Sequence[Source], picture: str | None = None) -> str | None:
+    """## Objects: one row per object setting (successes, Wilson 95 % interval, mean yaw error at the close), and
+    `picture` (a relative link to figures/objects.png) when given."""
     rows = objects_rows(sources)
     if not rows:
         return None
@@ -81,4 +82,9 @@ def objects_section(sources: Sequence[Source]) -> str | None:
         "collision shape (README: Objects); `ungraspable` objects are refused before their trials. The yaw error "
         "is the gripper's yaw off the one the grasp needs at the close, modulo a half turn."
     )
-    return "\n\n".join(["## Objects", intro, "\n".join(lines)])
+    parts = ["## Objects", intro, "\n".join(lines)]
+    if picture:
+        parts.append(
+            f"Each object from above with its grasp (fingers where the open gripper waits):\n\n![objects]({picture})"
+        )
+    return "\n\n".join(parts)
