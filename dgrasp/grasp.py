@@ -10,6 +10,7 @@ turn (the fingers close along the grasp frame's y axis, dgrasp/motion.py), so
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,8 @@ PAD_FLOOR = 0.012  # m: the pads' centre stays this high above the carrier (fing
 SAMPLED_ANGLES = 180  # closing directions tried besides the hull's edge normals
 ELONGATION = 1.5  # a footprint has a principal axis when its spread along it is this many times that across it
 LIFT_SAFETY = 1.5  # the grip's friction must hold this many times the object's weight
+GRIP_SLACK = 0.01  # m: a closing direction whose pads touch this much inside the object's width there is preferred
+PAD_HALF = (0.008, 0.008)  # m: half a finger pad's width (across the closing line) and height
 
 
 @dataclass(frozen=True)
@@ -30,7 +33,8 @@ class Grasp:
     the farthest extent: the fingers close symmetrically about the grasp point); `z` grasp-frame height above the
     carrier surface (m); `height` the object's height (m); `half` the footprint's half-extents along the grasp
     frame's x axis and along the closing direction (m); `symmetric` a four-fold footprint (the cube), which any
-    quarter turn grasps, so the grasp yaw follows the path's heading.
+    quarter turn grasps, so the grasp yaw follows the path's heading; `grip` the pads' opening when they first touch
+    the object (m), which times the close.
     """
 
     angle: float
@@ -40,6 +44,7 @@ class Grasp:
     half: tuple[float, float]
     symmetric: bool = False
     axis: float = float("nan")  # the footprint's long axis in the object frame (rad, mod π); NaN when it has none
+    grip: float = float("nan")  # the pads' opening at first touch (m, grip_width): what times the close
 
     @property
     def yaw_offset(self) -> float:
@@ -95,33 +100,80 @@ def synthesize(
     opening: float,
     clearance: float = CLEARANCE,
     symmetric: bool = False,
+    parts=None,
 ) -> Grasp | Ungraspable:
     """The narrowest top-down grasp of an object whose collision shape has `vertices` (N × 3, object frame, m, the
     lowest on the carrier surface at z = min z) that fits a gripper opening `opening` (m) with `clearance` each side.
 
     The convex hull is projected onto the table plane; among its edge normals and sampled directions the one with
     the smallest width about the origin is chosen; the grasp height is half the object's height, but no more than
-    FINGER_REACH below its top and no less than PAD_FLOOR.
+    FINGER_REACH below its top and no less than PAD_FLOOR. `parts` (the convex pieces of a compound shape, each
+    N × 3, same frame) rule out directions whose finger pads, closing through the origin, would meet no piece
+    (a concave object whose centre of mass lies in a gap), and the narrowest direction whose pads touch within
+    GRIP_SLACK of its width is preferred to narrower ones with a waist at the pads.
     """
     v = np.asarray(vertices, dtype=float)
     hull = convex_hull_2d(v)
     if len(hull) < 3:
         return Ungraspable("the collision shape has no area seen from above")
     angles = closing_directions(hull)
-    widths = 2 * symmetric_extent(hull, angles)
-    best = int(np.argmin(np.round(widths, 9)))
-    width, angle = float(widths[best]), float(angles[best])
+    widths = np.round(2 * symmetric_extent(hull, angles), 9)
     room = opening - 2 * clearance
-    if width > room:
+    if widths.min() > room:
         return Ungraspable(
-            f"narrowest top-down width {width * 100:.1f} cm exceeds the opening {opening * 100:.1f} cm less "
+            f"narrowest top-down width {widths.min() * 100:.1f} cm exceeds the opening {opening * 100:.1f} cm less "
             f"{clearance * 1000:.0f} mm clearance each side"
         )
     bottom, top = float(v[:, 2].min()), float(v[:, 2].max())
     height = top - bottom
     z = max(height / 2, height - FINGER_REACH, PAD_FLOOR)
-    across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
-    return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull))
+    pieces = [v] if parts is None else parts
+    fits = [int(i) for i in np.argsort(widths, kind="stable") if widths[i] <= room]
+    grips = {i: grip_width(pieces, float(angles[i]), bottom + z) for i in fits}
+    # a waist: fingers that close to the widest part meet the object's material only later, by which time the
+    # moving object has gone on; fingers timed for the waist meet the wider part first, too early
+    even = [i for i in fits if grips[i] > 0 and grips[i] >= widths[i] - GRIP_SLACK]
+    for i in even or [i for i in fits if grips[i] > 0][:1]:
+        angle = float(angles[i])
+        width = float(2 * symmetric_extent(hull, angles[i : i + 1])[0])
+        across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
+        return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grips[i])
+    return Ungraspable("no closing direction that fits brings the finger pads onto the object")
+
+
+def grip_width(parts, angle: float, z: float) -> float:
+    """How far apart the finger pads are when they first touch the object (m), closing symmetrically along `angle`
+    through the origin at height z: twice the farthest reach along the closing line of the material in the band
+    the pads sweep (within PAD_HALF of the line across it and of z in height), from each convex piece's footprint
+    clipped to that band; 0 when no piece reaches into it."""
+    u = np.array([math.cos(angle), math.sin(angle)])
+    across = np.array([-u[1], u[0]])
+    reach = 0.0
+    for part in parts:
+        p = np.asarray(part, dtype=float)
+        if not (p[:, 2].min() < z + PAD_HALF[1] and p[:, 2].max() > z - PAD_HALF[1]):
+            continue
+        polygon = convex_hull_2d(p)
+        for sign in (1.0, -1.0):  # clip to the band: across·x <= PAD_HALF and −across·x <= PAD_HALF
+            polygon = _clip(polygon, sign * across, PAD_HALF[0])
+        if len(polygon):
+            reach = max(reach, float(np.abs(polygon @ u).max()))
+    return 2 * reach
+
+
+def _clip(polygon: np.ndarray, normal: np.ndarray, limit: float) -> np.ndarray:
+    """The part of a convex polygon where normal·x <= limit (Sutherland–Hodgman, one half-plane)."""
+    if len(polygon) == 0:
+        return polygon
+    out = []
+    d = polygon @ normal - limit
+    for i in range(len(polygon)):
+        j = (i + 1) % len(polygon)
+        if d[i] <= 0:
+            out.append(polygon[i])
+        if (d[i] < 0) != (d[j] < 0) and d[i] != d[j]:
+            out.append(polygon[i] + (polygon[j] - polygon[i]) * (d[i] / (d[i] - d[j])))
+    return np.array(out).reshape(-1, 2)
 
 
 def principal_axis(points, elongation: float = ELONGATION, weights=None) -> float:

@@ -125,3 +125,31 @@ def test_the_long_axis_of_a_footprint():
         assert same_direction(principal_axis(p), yaw)
     assert math.isnan(principal_axis(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * 0.02))
     assert synthesize(box(0.03, 0.06, 0.05), 0.08).axis == pytest.approx(math.pi / 2)
+
+
+def test_the_results_readme_has_a_row_per_object_setting(tmp_path):
+    import pandas as pd
+
+    from dgrasp.catalog.objects import objects_section
+    from dgrasp.catalog.sources import Source
+
+    summary = pd.DataFrame(
+        [
+            {"object.index": 81, "path": "linear", "speed": 0.2, "trials": 4, "successes": 4, "failures": ""},
+            {
+                "object.index": 705,
+                "path": "linear",
+                "speed": 0.2,
+                "trials": 4,
+                "successes": 0,
+                "failures": "ungraspable: 4",
+            },
+        ]
+    )
+    trials = pd.DataFrame({"object.index": [81, 81, 705], "yaw_error": [1.0, 2.0, float("nan")]})
+    spec = {"object": {"shape": "random_urdf", "index": 81, "scale": 0.6}}
+    cube = Source(tmp_path, "cube", summary=summary, spec={"object": {"shape": "cube"}})
+    text = objects_section([Source(tmp_path, "objects/random", trials=trials, summary=summary, spec=spec), cube])
+    assert "| random_urdf 081 × 0.6 | linear | 0.2 | intercept | 4/4 | [0.51, 1.00] | 1.5 |" in text
+    assert "| random_urdf 705 × 0.6 | linear | 0.2 | intercept | ungraspable |" in text
+    assert "| cube" not in text

@@ -37,6 +37,10 @@ class ObjectModel:
     def vertices(self, obj) -> np.ndarray:
         raise NotImplementedError
 
+    def parts(self, obj) -> list[np.ndarray]:
+        """The convex pieces of the collision shape (body frame, m): one for a primitive."""
+        return [self.vertices(obj)]
+
     def create(self, client, obj, position, quat) -> int:
         raise NotImplementedError
 
@@ -84,7 +88,11 @@ class Mesh(ObjectModel):
         return mesh_urdf(obj.urdf) or Path(pybullet_data.getDataPath()) / obj.urdf
 
     def vertices(self, obj) -> np.ndarray:
-        return urdf_vertices(self.urdf_path(obj)) * obj.scale
+        return np.concatenate(self.parts(obj))
+
+    def parts(self, obj) -> list[np.ndarray]:
+        """The OBJ's objects (`o` groups), each a convex piece of PyBullet's compound collision shape."""
+        return [p * obj.scale for p in urdf_vertices(self.urdf_path(obj))]
 
     def create(self, client, obj, position, quat) -> int:
         body = client.loadURDF(str(self.urdf_path(obj)), position, quat, globalScaling=obj.scale)
@@ -142,9 +150,9 @@ def _with_dynamics(client, body: int, obj) -> int:
     return body
 
 
-def urdf_vertices(path: Path) -> np.ndarray:
+def urdf_vertices(path: Path) -> list[np.ndarray]:
     """The vertices (m) of a URDF base link's collision meshes in the body frame PyBullet uses (the inertial frame),
-    each mesh scaled and placed by its origin."""
+    each mesh scaled and placed by its origin: one array per object (`o` group) of each OBJ."""
     link = ET.parse(path).getroot().find("link")
     inertial = _origin(link.find("inertial"))[0]
     out = []
@@ -154,11 +162,11 @@ def urdf_vertices(path: Path) -> np.ndarray:
             continue
         scale = np.array([float(s) for s in mesh.get("scale", "1 1 1").split()])
         xyz, rotation = _origin(collision)
-        v = obj_vertices(path.parent / mesh.get("filename")) * scale
-        out.append(v @ rotation.T + xyz - inertial)
+        for v in obj_vertices(path.parent / mesh.get("filename")):
+            out.append((v * scale) @ rotation.T + xyz - inertial)
     if not out:
         raise ValueError(f"{path}: no collision mesh in its first link")
-    return np.concatenate(out)
+    return out
 
 
 def _origin(element) -> tuple[np.ndarray, np.ndarray]:
@@ -172,10 +180,15 @@ def _origin(element) -> tuple[np.ndarray, np.ndarray]:
     return xyz, rz @ ry @ rx
 
 
-def obj_vertices(path: Path) -> np.ndarray:
-    """The vertices of a Wavefront OBJ file (its `v x y z` lines)."""
-    rows = [line.split()[1:4] for line in path.read_text().splitlines() if line.startswith("v ")]
-    return np.array(rows, dtype=float)
+def obj_vertices(path: Path) -> list[np.ndarray]:
+    """The vertices of a Wavefront OBJ file (its `v x y z` lines), one array per object (`o` line)."""
+    groups: list[list] = [[]]
+    for line in path.read_text().splitlines():
+        if line.startswith("o ") and groups[-1]:
+            groups.append([])
+        elif line.startswith("v "):
+            groups[-1].append(line.split()[1:4])
+    return [np.array(g, dtype=float) for g in groups if g]
 
 
 @functools.lru_cache(maxsize=64)
@@ -214,8 +227,14 @@ def rest_pose(obj) -> tuple[tuple[float, ...], float]:
 
 def rest_vertices(obj) -> np.ndarray:
     """The collision shape's vertices in the object frame (the rest pose, yaw zero), the body origin at 0 (m)."""
+    return np.concatenate(rest_parts(obj))
+
+
+def rest_parts(obj) -> list[np.ndarray]:
+    """The collision shape's convex pieces in the object frame (m)."""
     quat, _ = rest_pose(obj)
-    return OBJECTS[obj.shape].vertices(obj) @ quaternion_matrix(quat).T
+    rotation = quaternion_matrix(quat)
+    return [p @ rotation.T for p in OBJECTS[obj.shape].parts(obj)]
 
 
 def object_grasp(spec) -> Grasp | Ungraspable:
@@ -226,4 +245,5 @@ def object_grasp(spec) -> Grasp | Ungraspable:
         return Ungraspable(heavy)
     symmetric = OBJECTS[obj.shape].symmetric  # the cube keeps its own rule: an edge under the opening (the spec's)
     clearance = 0.0 if symmetric else CLEARANCE
-    return synthesize(rest_vertices(obj), g.max_opening, clearance, symmetric=symmetric)
+    parts = rest_parts(obj)
+    return synthesize(np.concatenate(parts), g.max_opening, clearance, symmetric=symmetric, parts=parts)
