@@ -153,3 +153,27 @@ def test_the_results_readme_has_a_row_per_object_setting(tmp_path):
     assert "| random_urdf 081 × 0.6 | linear | 0.2 | intercept | 4/4 | [0.51, 1.00] | 1.5 |" in text
     assert "| random_urdf 705 × 0.6 | linear | 0.2 | intercept | ungraspable |" in text
     assert "| cube" not in text
+
+
+def test_the_pads_touch_where_the_material_is():
+    """Two 5 × 2 cm blocks 6 cm apart along y, joined by a 1 cm bar: closing along x (the only direction that fits),
+    the pads first touch the bar, 1 cm apart; without the bar they would close on nothing."""
+    from dgrasp.grasp import grip_width
+
+    blocks = [box(0.05, 0.02, 0.03) + np.array([0.0, y, 0.0]) for y in (-0.03, 0.03)]
+    bar = box(0.01, 0.04, 0.03)
+    g = synthesize(np.concatenate([*blocks, bar]), opening=0.08, parts=[*blocks, bar])
+    assert same_direction(g.angle, 0.0) and g.width == pytest.approx(0.05) and g.grip == pytest.approx(0.01)
+    assert grip_width([box(0.03, 0.06, 0.05)], 0.0, 0.0) == pytest.approx(0.03)
+    out = synthesize(np.concatenate(blocks), opening=0.08, parts=blocks)
+    assert isinstance(out, Ungraspable) and "finger pads" in out.detail
+
+
+def test_a_direction_without_a_waist_is_preferred():
+    """A 3 × 5 cm block with fins out to ±2.2 cm along x, 2 cm off its centre line: closing along x (4.4 cm) the
+    pads would meet the block only 1.4 cm inside the fins, so the even 5 cm along y is chosen."""
+    core = box(0.03, 0.05, 0.03)
+    fins = [box(0.044, 0.004, 0.03) + np.array([0.0, y, 0.0]) for y in (-0.02, 0.02)]
+    g = synthesize(np.concatenate([core, *fins]), opening=0.08, parts=[core, *fins])
+    assert same_direction(g.angle, math.pi / 2)
+    assert g.width == pytest.approx(0.05) and g.grip == pytest.approx(0.05)
