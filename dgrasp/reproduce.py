@@ -42,7 +42,7 @@ OBJECT_SETS = {
 RANDOM_SEED, RANDOM_SCALE = 18, 0.6
 RANDOM_INDICES = (81, 122, 209, 276, 361, 392, 474, 559, 562, 574, 640, 688, 705, 735, 782, 855, 876, 951, 960, 998)
 RANDOM_SETS = ("object.shape=random_urdf", f"object.index={RANDOM_INDICES[0]}", f"object.scale={RANDOM_SCALE}")
-OBJECT_TRIALS = 4  # per setting: the study shows which objects work; the floors are measured apart (README)
+OBJECT_TRIALS = 3  # per setting: the study shows which objects work; the floors are measured apart (README)
 
 
 def random_indices(seed: int = RANDOM_SEED, n: int = 20) -> tuple[int, ...]:
