@@ -34,7 +34,8 @@ class Grasp:
     carrier surface (m); `height` the object's height (m); `half` the footprint's half-extents along the grasp
     frame's x axis and along the closing direction (m); `symmetric` a four-fold footprint (the cube), which any
     quarter turn grasps, so the grasp yaw follows the path's heading; `grip` the pads' opening when they first touch
-    the object (m), which times the close.
+    the object through its centre (m): the close is timed by `width` (the pads meet the widest part as the object
+    arrives), and `grip` tells a waist.
     """
 
     angle: float
@@ -44,7 +45,7 @@ class Grasp:
     half: tuple[float, float]
     symmetric: bool = False
     axis: float = float("nan")  # the footprint's long axis in the object frame (rad, mod π); NaN when it has none
-    grip: float = float("nan")  # the pads' opening at first touch (m, grip_width): what times the close
+    grip: float = float("nan")  # the pads' opening at first touch through the centre (m, grip_width)
 
     @property
     def yaw_offset(self) -> float:

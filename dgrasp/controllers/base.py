@@ -149,7 +149,7 @@ class Controller(ABC):
             self.finish(Failure.UNGRASPABLE, self.grasp.detail)
             return False
         g = self.spec.gripper
-        width = self.spec.object.size if self.grasp.symmetric else self.grasp.grip
+        width = self.spec.object.size if self.grasp.symmetric else self.grasp.width
         self.t_gripper = gripper_close_time(g.max_opening, width, g.velocity)
         self.yaws = None if self.grasp.symmetric else YawOffset(self.grasp.yaw_offset)
         return True
