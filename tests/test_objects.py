@@ -73,8 +73,9 @@ def test_a_cuboid_on_the_belt_is_grasped_at_its_yaw():
     assert row.yaw_error < 3.0
 
 
-def test_an_object_wider_than_the_opening_is_refused_before_the_trial():
-    spec = load_spec(LINEAR, ["object.shape=cuboid", "object.dims=[0.09,0.09,0.05]"])
+@pytest.mark.parametrize("controller", ["intercept", "track"])
+def test_an_object_wider_than_the_opening_is_refused_before_the_trial(controller):
+    spec = load_spec(LINEAR, ["object.shape=cuboid", "object.dims=[0.09,0.09,0.05]", f"controller.type={controller}"])
     row = run_trial(spec, 0)
     assert row.failure_reason == "ungraspable" and "exceeds the opening" in row.detail
     assert row.sim_s < 0.1  # refused before anything moved
