@@ -144,6 +144,7 @@ class Env:
         self._reusable = self.reuse
         self.ledger = ComputeLedger(self.res.compute_model())
         self.robot = Kinematics(self.res, self.table, self.ledger, self.world.arm.q)
+        self.robot.grasp = self.world.grasp  # synthesised for this trial's object and gripper
         self.observer = make_observer(spec, self.rng, self.world)
         self.world.arm.reset(self.res.q_pregrasp)
         self.world.arm.set_gripper(spec.gripper.max_opening / 2, 1.0, spec.gripper.force)

@@ -78,6 +78,14 @@ def convex_hull_2d(points) -> np.ndarray:
     return np.array(chain(p) + chain(p[::-1]))
 
 
+def pad_height(vertices) -> float:
+    """Where the finger pads' centre goes above the carrier (m): half the object's height, but no more than
+    FINGER_REACH below its top and no less than PAD_FLOOR."""
+    z = np.asarray(vertices, dtype=float)[:, 2]
+    height = float(z.max() - z.min())
+    return max(height / 2, height - FINGER_REACH, PAD_FLOOR)
+
+
 def _cross(a, b) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
 
@@ -126,8 +134,7 @@ def synthesize(
             f"{clearance * 1000:.0f} mm clearance each side"
         )
     bottom, top = float(v[:, 2].min()), float(v[:, 2].max())
-    height = top - bottom
-    z = max(height / 2, height - FINGER_REACH, PAD_FLOOR)
+    height, z = top - bottom, pad_height(v)
     pieces = [v] if parts is None else parts
     fits = [int(i) for i in np.argsort(widths, kind="stable") if widths[i] <= room]
     grips = {i: grip_width(pieces, float(angles[i]), bottom + z) for i in fits}

@@ -108,12 +108,9 @@ def grasp_solves(hover: float, z_grasp: float) -> int:
     return 1 + vertical_waypoints(hover, z_grasp) - 1
 
 
-def grasp_height(spec, grasp=None) -> float:
-    """Grasp-frame height (m above the table): the finger pads centred on the cube, or at a synthesised grasp's
-    height (dgrasp/grasp.py) above the carrier."""
-    if grasp is None or getattr(grasp, "symmetric", True):
-        return spec.scene.belt_height + spec.object.size / 2
-    return spec.scene.belt_height + grasp.z
+def grasp_height(spec) -> float:
+    """Grasp-frame height at which the finger pads are centred on the cube (m above the table)."""
+    return spec.scene.belt_height + spec.object.size / 2
 
 
 def down_quaternion(yaw: float) -> tuple[float, float, float, float]:

@@ -89,3 +89,11 @@ def test_a_bad_object_key_is_one_line_naming_file_and_key(tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and str(spec) in lines[0] and "object.height" in lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_a_reused_world_takes_the_grasp_of_the_trials_gripper():
+    """The gripper does not shape the world, so a world is reused across a grid over it: the grasp must follow."""
+    sets = ["object.shape=cuboid", "object.dims=[0.05,0.09,0.05]", "sim.max_sim_s=0.2"]  # no need to finish
+    assert run_trial(load_spec(LINEAR, [*sets, "gripper.max_opening=0.08"]), 0).failure_reason != "ungraspable"
+    narrow = run_trial(load_spec(LINEAR, [*sets, "gripper.max_opening=0.06"]), 0)
+    assert narrow.failure_reason == "ungraspable"

@@ -18,7 +18,7 @@ from dgrasp.otg import Limits
 from dgrasp.sim import moves
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.ik import ChargedIK
-from dgrasp.sim.objects import object_grasp
+from dgrasp.sim.objects import pad_z
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.timing import TPoseTable
@@ -41,8 +41,8 @@ class ArmResources:
             collision=False,
         )
         self.q_pregrasp = pregrasp_joints(self.ik, spec, self.model)
-        self.grasp = object_grasp(spec)
-        self.z_grasp = grasp_height(spec, self.grasp)
+        z = pad_z(spec)
+        self.z_grasp = grasp_height(spec) if z is None else spec.scene.belt_height + z
 
     def compute_model(self) -> ComputeModel:
         p = self.spec.planner
@@ -84,7 +84,7 @@ class Kinematics:
         self.res, self.t_pose, self.ledger, self.joint_positions = res, table, ledger, joint_positions
         self.q_pregrasp = res.q_pregrasp
         self.z_grasp = res.z_grasp
-        self.grasp = res.grasp
+        self.grasp = None  # the object's grasp for this trial's gripper: the environment's to set (the World's)
         self.finger_footprint = res.model.finger_footprint
         self.spec = res.spec
         self._ik = ChargedIK(res.ik, ledger)

@@ -17,9 +17,9 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from dgrasp.grasp import CLEARANCE, Grasp, Ungraspable, quaternion_matrix, synthesize, too_heavy
+from dgrasp.grasp import CLEARANCE, Grasp, Ungraspable, pad_height, quaternion_matrix, synthesize, too_heavy
 from dgrasp.sim.arm import new_client
-from dgrasp.spec.objects import mesh_urdf
+from dgrasp.spec.objects import ObjectSpec, mesh_urdf
 
 CYLINDER_SIDES = 64  # polygon standing for a cylinder's hull
 SETTLE_S = 1.5  # s of physics for a mesh object to come to rest on the floor
@@ -193,8 +193,6 @@ def obj_vertices(path: Path) -> list[np.ndarray]:
 
 @functools.lru_cache(maxsize=64)
 def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
-    from dgrasp.spec.objects import ObjectSpec
-
     obj = ObjectSpec.model_validate_json(obj_json)
     model = OBJECTS[shape]
     if not model.settles:
@@ -239,7 +237,21 @@ def rest_parts(obj) -> list[np.ndarray]:
 
 def object_grasp(spec) -> Grasp | Ungraspable:
     """The grasp that dgrasp/grasp.py synthesises for the spec's object and gripper, or why there is none."""
-    obj, g = spec.object, spec.gripper
+    return _grasp(spec.object.model_dump_json(), spec.gripper.model_dump_json())
+
+
+def pad_z(spec) -> float | None:
+    """The finger pads' height above the carrier for the spec's object (m; None for the cube, whose rule is the
+    spec's): it does not depend on the gripper."""
+    obj = spec.object
+    return None if OBJECTS[obj.shape].symmetric else pad_height(rest_vertices(obj))
+
+
+@functools.lru_cache(maxsize=64)
+def _grasp(obj_json: str, gripper_json: str) -> Grasp | Ungraspable:
+    from dgrasp.spec.schema import GripperSpec
+
+    obj, g = ObjectSpec.model_validate_json(obj_json), GripperSpec.model_validate_json(gripper_json)
     heavy = too_heavy(obj.mass, obj.friction, g.force)
     if heavy:
         return Ungraspable(heavy)

@@ -128,6 +128,7 @@ class World:
         self.t = self.path.profile.start_time
         self.carrier.restart(self.path)
         self.arm.clear()
+        self.grasp = object_grasp(spec)  # the gripper, which the grasp depends on, may differ
         if self.object is not None:
             position, quat = self._object_start()
             self.client.resetBasePositionAndOrientation(self.object, position, built_orientation(self.client, quat))
