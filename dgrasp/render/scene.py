@@ -69,7 +69,7 @@ def _landmarks(world) -> dict:
     return {
         f"{spec.robot.title()} arm": (bx, by, 0.35),
         CARRIERS.get(spec.path.type, "carrier"): carrier,
-        f"cube ({spec.object.size * 100:g} cm)": tuple(cube),
+        (f"cube ({spec.object.size * 100:g} cm)" if spec.object.shape == "cube" else spec.object.shape): tuple(cube),
     }
 
 
