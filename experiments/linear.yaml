@@ -28,3 +28,5 @@ controller:
   track:               # used by controller.type: track
     approach_height: 0.04
     local_degree: 1    # the belt is straight: a local line; it converges in 0.15 s
+    descend_speed: 0.2 # a gentler descent: at 0.7 m/s a 0.4 m/s descent saturates the joints and the hand lags
+    meet_slack: 0.15   # the belt's prediction barely moves: meet earlier, while the object is still well in reach

@@ -85,7 +85,11 @@ class HeightSchedule:
 
     def at_grasp_height(self) -> float:
         """When the descent reaches the grasp height (s)."""
-        return self.t_descend + _trapezoid_time(self.approach - self.grasp, self.descend_speed, self.accel)
+        return self.t_descend + self.descent_s()
+
+    def descent_s(self) -> float:
+        """How long the descent from the approach height to the grasp height takes (s)."""
+        return _trapezoid_time(self.approach - self.grasp, self.descend_speed, self.accel)
 
     def lift_done(self) -> float:
         return self.t_lift + _trapezoid_time(self.lift_height, self.lift_speed, self.accel)

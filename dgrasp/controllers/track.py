@@ -179,8 +179,7 @@ class TrackController(Controller):
         """The earliest meeting time the arm makes from rest, the object still reachable through the grasp after
         it: (t_meet, target) or None."""
         cfg, servo = self.cfg, self.servo
-        hold = self.height.approach - self.height.grasp
-        window = hold / cfg.descend_speed + self.t_gripper + SETTLE
+        window = self.height.descent_s() - cfg.close_above / cfg.descend_speed + self.t_gripper + SETTLE
         t_m = t + MIN_LEAD
         while t_m <= t + cfg.meet_horizon:
             target = self._target(t_m, self.height.approach, 0.0)
