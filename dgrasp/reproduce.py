@@ -22,8 +22,8 @@ from dgrasp.spec import load_spec
 EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
 SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
-LINEAR_SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5,0.7,1.0"
-LINEAR_RUN_UP = ("path.start_distance=0.6",)  # at 1 m/s a 0.7 m run-up and its ramp would start off the table
+FAST_SPEEDS = "path.speed=0.7,1.0"  # the belt beyond the intercept controller's reach: grasping on the move
+FAST_RUN_UP = ("path.start_distance=0.6",)  # at 0.7 m/s a 0.7 m run-up and its ramp would start off the table
 CONTROLLERS = "controller.type=intercept,track"
 CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 # How slow may planning be? Per-solve IK cost from dgrasp's measured 0.5 ms to the paper's TRAC-IK mean of 94 ms; the
@@ -46,7 +46,8 @@ class Study:
 STUDIES = (
     Study("paper.yaml", "paper", (CONTROLLERS,)),
     Study("paper.yaml", "fetch-paper", (CONTROLLERS,), ("robot=fetch",)),
-    Study("linear.yaml", "linear", (LINEAR_SPEEDS, "path.direction=-1,1", CONTROLLERS), LINEAR_RUN_UP),
+    Study("linear.yaml", "linear", (SPEEDS, "path.direction=-1,1", CONTROLLERS)),
+    Study("linear.yaml", "linear-fast", (FAST_SPEEDS, "path.direction=-1,1", CONTROLLERS), FAST_RUN_UP),
     Study("circular.yaml", "circular", (SPEEDS, CONTROLLERS)),
     Study("sinusoidal.yaml", "sinusoidal", (SPEEDS, CONTROLLERS)),
     Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),
