@@ -9,6 +9,7 @@ an observation becomes available `cost` seconds after its sample.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -55,7 +56,7 @@ class GroundTruthObserver(_Observer):
         noise = self.rng.normal(0.0, self.noise_std, 2) if self.noise_std > 0 else np.zeros(2)
         x, y = state.position[:2] + noise
         self.errors.append(float(np.hypot(*noise)))
-        return Observation(state.t, float(x), float(y), state.t)
+        return Observation(state.t, float(x), float(y), state.t, float(state.yaw))
 
 
 ACQUIRE_SCALE = 4  # the full view that (re)acquires the object is rendered at 1/ACQUIRE_SCALE of each side
@@ -88,7 +89,7 @@ class CameraObserver(_Observer):
         self.measured = spec.planner.compute_time == "measured"
         self.noise_std, self.rng = spec.observer.noise_std, rng
         self.surfaces = (world.table, world.carrier.body)
-        self.radius = 0.87 * spec.object.size + WINDOW_MARGIN  # a cube's half-diagonal and the margin (m)
+        self.radius = 0.87 * spec.object.footprint + WINDOW_MARGIN  # a cube's half-diagonal and the margin (m)
         self.located: list[tuple[float, np.ndarray]] = []  # (t, centre) of the last two frames that located it
         self.seen: tuple[float, np.ndarray] | None = None  # (t, centre or rough position) of the last that showed it
         self.renders = {"window": 0, "coarse": 0, "full": 0}
@@ -110,7 +111,13 @@ class CameraObserver(_Observer):
             x, y = np.array([x, y]) + self.rng.normal(0.0, self.noise_std, 2)
         truth = world.object_state().position
         self.errors.append(float(np.hypot(x - truth[0], y - truth[1])))
-        return Observation(world.t, float(x), float(y), world.t + cost)
+        return Observation(world.t, float(x), float(y), world.t + cost, self._yaw(world, sighting))
+
+    @staticmethod
+    def _yaw(world, sighting) -> float:
+        """The object's yaw (rad, mod π) from the top face's long axis and the object model's (NaN without)."""
+        model_axis = getattr(world.grasp, "axis", float("nan"))
+        return float(math.remainder(sighting.axis - model_axis, math.pi))
 
     def _look(self, world):
         """Locate the object in a window about its predicted position, else by (re)acquiring it."""
