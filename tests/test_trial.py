@@ -62,13 +62,18 @@ def test_circle_and_sinusoid_grasps(kind):
     assert 0 < result.t_converged < result.t_intercept and result.pred_error < 0.01
 
 
-def test_every_solve_the_ik_layer_makes_is_charged_and_the_model_is_near_the_wall_time(smoke):
+def test_every_solve_the_ik_layer_makes_is_charged_and_the_model_is_near_the_wall_time(smoke, monkeypatch):
     """The ledger charges exactly the solves the IK solver counts (candidates, refinement and lift), and the
-    model's charge is within a factor of 5 of the wall time those solves and passes really took here."""
+    model's charge is within a factor of 5 of the time those solves and passes really took here. The clock is the
+    thread's CPU time: on a shared machine the wall time of the same solves grows with the load (the charge was 0.18
+    of it at load average 8), their CPU time does not."""
+    import time
+
     from dgrasp.env import setting_resources
 
     ik = setting_resources(smoke)[0].ik
     before = ik.calls
+    monkeypatch.setattr(time, "perf_counter", time.thread_time)
     result = run_trial(smoke, 0)
     assert result.success, result.detail
     assert result.ik_solves == ik.calls - before > result.ik_candidates
