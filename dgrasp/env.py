@@ -30,6 +30,13 @@ def trial_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]))
 
 
+def world_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
+    """The generator of what trial `trial`'s world leaves to chance (a belt's pose, a speed profile's changes): the
+    first child of the trial's SeedSequence([seed, trial]), so the trial's own draws (the start jitter, then the
+    observation noise) are the same whatever the world draws."""
+    return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]).spawn(1)[0])
+
+
 @functools.lru_cache(maxsize=8)
 def _setting(key: str):
     from dgrasp.sim.kinematics import ArmResources
@@ -61,7 +68,7 @@ class Env:
         spec = self.spec
         self.trial, self.rng = trial, trial_rng(spec, trial)
         self.start_offset = float(self.rng.uniform(-spec.evaluate.start_jitter, spec.evaluate.start_jitter))
-        self.world = World(spec, start_offset=self.start_offset, visual=self.visual)
+        self.world = World(spec, self.start_offset, visual=self.visual, path_rng=world_rng(spec, trial))
         self.ledger = ComputeLedger(self.res.compute_model())
         self.robot = Kinematics(self.res, self.table, self.ledger, self.world.arm.q)
         self.observer = make_observer(spec, self.rng, self.world)

@@ -17,6 +17,11 @@ BAD_SPECS = {
     "string for a number": ("planner: {k: many}\n", "planner.k"),
     "duplicate key": ("seed: 1\nseed: 2\n", "duplicate key 'seed'"),
     "unparseable YAML": ("path: {speed: [\n", "not valid YAML"),
+    "a profile that stops for good": ("path: {profile: {type: step, at: 1, to: 0}}\n", "path.profile.to"),
+    "a negative profile speed": ("path: {profile: {type: random, low: -0.1, high: 0.2}}\n", "path.profile.low"),
+    "a change after the budget": ("path: {profile: {type: step, at: 45, to: 0.2}}\n", "path.profile.at"),
+    "random low above high": ("path: {profile: {type: random, low: 0.3, high: 0.1}}\n", "path.profile.low"),
+    "lam with memory_s": ("predictor: {lam: 0.98, memory_s: 1}\n", "predictor.memory_s"),
 }
 
 

@@ -65,6 +65,54 @@ def test_bad_values_name_the_file_and_key(write_spec, text, key, fragment):
     assert "\n" not in str(err)
 
 
+@pytest.mark.parametrize(
+    ("text", "key", "fragment"),
+    [
+        ("path: {profile: {type: step, at: 0.8, to: 0}}", "path.profile.to", "stop the object for good"),
+        ("path: {profile: {type: ramp, to: 0}}", "path.profile.to", "stop the object for good"),
+        ("path: {profile: {type: segments, end_factor: 0}}", "path.profile.end_factor", "for good"),
+        ("path: {profile: {type: step, to: -0.1}}", "path.profile.to", "negative"),
+        ("path: {profile: {type: step, to: .inf}}", "path.profile.to", "finite"),
+        ("path: {profile: {type: modulated, amplitude: 1.2}}", "path.profile.amplitude", "negative"),
+        ("path: {profile: {type: step, at: 41, to: 0.3}}", "path.profile.at", "after sim.max_sim_s"),
+        ("sim: {max_sim_s: 5}\npath: {profile: {type: step, at: [0.3, 6], to: 0.3}}", "path.profile.at", "max_sim_s"),
+        ("path: {profile: {type: stop_and_go, run_s: 50}}", "path.profile.run_s", "after sim.max_sim_s"),
+        ("path: {profile: {type: stop_and_go, stop_s: 0}}", "path.profile.stop_s", "greater than 0"),
+        ("path: {profile: {type: random, low: 0.3, high: 0.1}}", "path.profile.low", "must not exceed"),
+        ("path: {profile: {type: random, low: 0, high: 0.1}}", "path.profile.low", "for good"),
+        ("path: {profile: {type: step, at: [1.5, 0.3]}}", "path.profile.at", "low <= high"),
+        ("path: {profile: {type: stepp}}", "path.profile.type", "unknown profile type 'stepp'"),
+        ("path: {profile: {at: 1}}", "path.profile.type", "missing"),
+        ("path: {profile: {type: step, speed: 1}}", "path.profile.speed", "unknown key; allowed: type, at, to"),
+        ("predictor: {lam: 0.98, memory_s: 1}", "predictor.memory_s", "not both"),
+        ("predictor: {detector: kalman}", "predictor.detector", "unknown detector"),
+        ("path: {angle: 30, pose: {distance: 0.5}}", "path.angle", "not both"),
+        ("path: {angle: 30, direction: 1}", "path.direction", "drop direction"),
+        ("path: {angle: 30, start_y: 0.1}", "path.start_y", "start_distance upstream"),
+        ("path: {pose: {distance: [0.7, 0.3]}}", "path.pose.distance", "low <= high"),
+        ("path: {pose: {distance: 0.5, angle: 90}, start_distance: 1}", "path.pose", "outside the table"),
+    ],
+)
+def test_bad_profiles_and_placements_name_the_key(write_spec, text, key, fragment):
+    with pytest.raises(SpecError) as info:
+        load_spec(write_spec(text))
+    assert (info.value.key, fragment in info.value.message) == (key, True), str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_profile_and_pose_keys_can_be_set_one_by_one():
+    spec = with_overrides(
+        ExperimentSpec(),
+        ["path.profile.type=step", "path.profile.at=[0.3, 1.5]", "path.profile.to=0.3", "path.pose.distance=0.4"],
+    )
+    assert (spec.path.profile.type, spec.path.profile.at, spec.path.pose.distance) == ("step", (0.3, 1.5), 0.4)
+    assert load_spec_text_roundtrip(spec) == spec
+
+
+def load_spec_text_roundtrip(spec):
+    return validate_spec(parse_yaml(spec_to_yaml(spec), "roundtrip"), "roundtrip")
+
+
 def test_duplicate_key_is_an_error(write_spec):
     with pytest.raises(SpecError, match="line 3: duplicate key 'speed'"):
         load_spec(write_spec("path:\n  speed: 0.1\n  speed: 0.2\n"))

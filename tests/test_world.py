@@ -137,3 +137,46 @@ def test_a_lifted_object_is_no_longer_carried(ik):
         world.run_until(world.t + 1.0, world.step)
         after = world.object_state().position
     assert np.linalg.norm(after[:2] - before[:2]) < 0.001
+
+
+SPEED_PROFILES = {
+    "step up": ["path.profile.type=step", "path.profile.at=0.8", "path.profile.to=0.3"],
+    "step down": ["path.speed=0.3", "path.profile.type=step", "path.profile.at=0.8", "path.profile.to=0.1"],
+    "ramp": ["path.profile.type=ramp", "path.profile.at=0.5", "path.profile.to=0.3", "path.profile.duration=0.5"],
+    "stop and go": ["path.profile.type=stop_and_go", "path.profile.run_s=0.8", "path.profile.stop_s=0.4"],
+    "segments": ["path.profile.type=segments", "path.profile.length=0.2", "path.profile.count=4"],
+    "random": ["path.profile.type=random", "path.profile.rate=1.5", "path.profile.low=0.05", "path.profile.high=0.3"],
+    "modulated": ["path.profile.type=modulated", "path.profile.amplitude=0.5", "path.profile.period=1.5"],
+    "circle, step": ["path.type=circular", "path.profile.type=step", "path.profile.at=1", "path.profile.to=0.2"],
+    "sinusoid, step": ["path.type=sinusoidal", "path.profile.type=step", "path.profile.at=1", "path.profile.to=0.2"],
+    "turned belt, step": ["path.angle=30", "path.profile.type=step", "path.profile.at=1"],
+}
+
+
+@pytest.mark.parametrize("name", list(SPEED_PROFILES))
+def test_the_measured_speed_follows_the_profile(name):
+    """The object, carried by contact only, moves at the profile's speed within 2 % away from the instants of
+    change (measured over 50 ms windows; where the carrier stands, within 2 % of the top speed)."""
+    from dgrasp.trace import away_from_changes
+
+    start = [] if "circle" in name else ["path.start_distance=0.7"]
+    spec = with_overrides(ExperimentSpec(), [*start, *SPEED_PROFILES[name]])
+    frame = trace(spec, 3.0)
+    assert frame["t"].iloc[-1] == pytest.approx(3.0, abs=0.01)
+    assert len(frame.attrs["changes"]) >= 1  # the profile did change within the trace
+    keep = away_from_changes(frame) & np.isfinite(frame["speed"])
+    ref, measured = frame["speed_ref"][keep], frame["speed"][keep]
+    assert keep.sum() > 0.5 * len(frame)
+    allowed = 0.02 * np.maximum(ref, 0.1 * frame["speed_ref"].max())
+    worst = (np.abs(measured - ref) / allowed).max()
+    assert worst <= 1.0, f"measured speed off the profile by {worst * 2:.2f} % at worst"
+
+
+def test_a_turned_belt_carries_the_cube_along_its_angle():
+    spec = with_overrides(ExperimentSpec(), ["path.angle=150", "path.x=0.5", "path.start_distance=0.4"])
+    frame = trace(spec, 3.0)
+    vx, vy = (np.polyfit(frame["t"], frame[c], 1)[0] for c in ("x", "y"))
+    assert np.degrees(np.arctan2(vy, vx)) == pytest.approx(150, abs=0.2)
+    assert np.hypot(vx, vy) == pytest.approx(0.1, rel=0.005)
+    dev = np.hypot(frame["x"] - frame["x_ref"], frame["y"] - frame["y_ref"])
+    assert dev.max() < 0.002

@@ -9,9 +9,12 @@ import math
 
 import numpy as np
 
+from dgrasp.predict.change import CusumDetector, Detection
 from dgrasp.predict.features import check_count, check_degree, check_oscillation, check_real, finite
 from dgrasp.predict.omega import estimate_omega
 from dgrasp.predict.rls import PathRLS
+
+ESS_FULL = 0.95  # with λ < 1 the memory is full once the effective sample size reaches this share of its limit
 
 
 class PathPredictor:
@@ -78,6 +81,17 @@ class PathPredictor:
         two estimates from mostly the same data can agree on a wrong ω).
     omega_tol : float
         Relative change of |ω| at the latest re-estimate below which ω counts as stable, > 0.
+    detector : CusumDetector or None
+        Tests every observation's innovation before it is absorbed (dgrasp.predict.change); on an alarm the fit
+        restarts from the observations since the change's estimated onset (the older ones are forgotten), and ω
+        in "auto" mode is re-estimated from those alone.
+
+    **Forgetting and convergence.** With λ < 1 the fit remembers an effective sample of at most
+    n_eff = (1 + λ)/(1 − λ) observations (n_eff = (Σw)²/Σw² with weights w = λ^(n−k)), so the prediction's
+    standard error has a floor that `converge_std` may lie below. Convergence then needs n_eff >=
+    `min_observations`, and the standard-error test is met either by the threshold or by a full memory (n_eff
+    at ESS_FULL of its limit): the fit is then as certain as its memory allows, and the paper's test of
+    settled predictions decides alone. With λ = 1, n_eff = n and nothing changes.
 
     Attributes
     ----------
@@ -112,6 +126,7 @@ class PathPredictor:
         omega_tol: float = 0.005,
         omega_stable: int = 3,
         converge_std: float | None = None,
+        detector: CusumDetector | None = None,
     ):
         self.auto = isinstance(omega, str)
         if self.auto and omega != "auto":
@@ -142,6 +157,8 @@ class PathPredictor:
             else check_real("converge_std", converge_std, lambda v: v > 0, "a finite number > 0 or None")
         )
         self._omega_given = None if self.auto else float(omega)
+        self.lam = float(lam)
+        self.detector = detector
         self.reset()
 
     def reset(self) -> None:
@@ -152,9 +169,13 @@ class PathPredictor:
         self._fitters = None if self.auto else self._make_fitters()
         self._best = 0
         self._buffer = []
+        self._since = 0  # the current fit absorbs self._buffer[self._since:]
+        self.settling = False  # a change was detected and the new fit has not converged yet
         self.n = 0
         self.last_t = None
         self._streak = 0
+        if self.detector is not None:
+            self.detector.reset()
 
     @property
     def omega(self) -> float | None:
@@ -171,14 +192,17 @@ class PathPredictor:
         t, x, y = finite(t=t, x=x, y=y)
         self.n += 1
         self.last_t = t
-        if self._fitters is not None:
+        self._buffer.append((t, x, y))
+        found = self._test(t, x, y) if self._fitters is not None and self.detector is not None else None
+        if found is not None:
+            self._restart(found)
+        elif self._fitters is not None:
             self._absorb(t, x, y)
         if not self.auto:
             return
-        self._buffer.append((t, x, y))
-        due = self.n - self.omega_auto_min_obs
+        due = len(self._buffer) - self._since - self.omega_auto_min_obs
         if due >= 0 and due % self.omega_refresh == 0:
-            obs = np.array(self._buffer)
+            obs = np.array(self._buffer[self._since :])
             omega = estimate_omega(obs[:, 0], obs[:, 1:], self.degree, *self.omega_bounds, oscillation=self.oscillation)
             magnitude, old = abs(omega), self._magnitude
             if old is not None:
@@ -189,14 +213,40 @@ class PathPredictor:
                 self._magnitude = magnitude
                 self._replay()
 
+    def _test(self, t: float, x: float, y: float) -> Detection | None:
+        """The detector's verdict on this observation against the fit in use, before it is absorbed."""
+        fit = self._fitters[self._best]
+        innovation = np.array([x, y]) - fit.predict(t)
+        return self.detector.test(t, innovation, fit.row_spread(t), fit.residual_std(), fit.n)
+
+    def _restart(self, found: Detection) -> None:
+        """A change: forget the observations before its onset and refit from the rest (this one included)."""
+        times = [row[0] for row in self._buffer]
+        self._since = next(i for i, s in enumerate(times) if s >= found.onset)
+        self.settling = True
+        if self.auto:
+            self._omega_streak = 0
+        self._replay()
+
+    @property
+    def fit_n(self) -> int:
+        """Observations absorbed by the fit in use (since the latest restart); 0 before a fit exists."""
+        return 0 if self._fitters is None else self._fitters[self._best].n
+
+    @property
+    def detections(self) -> list[Detection]:
+        """The detector's alarms so far (empty without a detector)."""
+        return [] if self.detector is None else list(self.detector.detections)
+
     def _replay(self) -> None:
         """Rebuild the fitters at the current ω from the buffer. The streak depends only on the last
         `converge_count` changes (it is capped there), so only those are recomputed."""
         self._fitters = self._make_fitters()
         self._best = 0
         self._streak = 0
-        tail = len(self._buffer) - self.converge_count
-        for i, row in enumerate(self._buffer):
+        rows = self._buffer[self._since :]
+        tail = len(rows) - self.converge_count
+        for i, row in enumerate(rows):
             if i < tail:
                 self._step(*row)
             else:
@@ -223,13 +273,30 @@ class PathPredictor:
 
     def converged(self) -> bool:
         """True when the prediction over the horizon has settled (see the class docstring)."""
-        return (
+        ok = (
             self._fitters is not None
-            and self.n >= self.min_observations
+            and self.effective_n() >= self.min_observations
             and self._streak >= self.converge_count
             and (not self.auto or self._omega_streak >= self.omega_stable)
-            and (self.converge_std is None or float(np.max(self.uncertainty(self._grid()))) < self.converge_std)
+            and (self.converge_std is None or self._memory_full() or self._std_ok())
         )
+        if ok:
+            self.settling = False
+        return ok
+
+    def _std_ok(self) -> bool:
+        return float(np.max(self.uncertainty(self._grid()))) < self.converge_std
+
+    def effective_n(self) -> float:
+        """Effective sample size of the fit in use, (Σw)²/Σw² over its observations' weights λ^(n−k) (= n at λ = 1)."""
+        n = 0 if self._fitters is None else self._fitters[self._best].n
+        lam = self.lam
+        if lam == 1.0 or n == 0:
+            return float(n)
+        return (1 + lam) / (1 - lam) * (1 - lam**n) / (1 + lam**n)
+
+    def _memory_full(self) -> bool:
+        return self.lam < 1.0 and self.effective_n() >= ESS_FULL * (1 + self.lam) / (1 - self.lam)
 
     def _grid(self) -> np.ndarray:
         return self.last_t + np.linspace(0.0, self.horizon, self._GRID)

@@ -286,6 +286,20 @@ class PathRLS(RLS):
         """Positions (m): shape (2,) for a scalar time t (s), t.shape + (2,) for an array."""
         return self.features(t) @ self.theta
 
+    def row_spread(self, t) -> np.ndarray:
+        """φᵢᵀ P S P φᵢ for each row at time t (s), shape (2,): each coordinate's prediction variance per unit
+        noise variance (the innovation's variance is σ² (1 + this))."""
+        phi = self.features(t)
+        return np.einsum("ij,jk,ik->i", phi, self.P @ self.S @ self.P, phi)
+
+    def residual_std(self) -> float:
+        """σ̂ (m): the weighted residuals' standard deviation, √(cost / (Σ λ^(n−k) − trace(P S))); inf while there
+        are too few measurements to estimate it."""
+        dof = self.weight - float(np.trace(self.P @ self.S))
+        if dof <= 1e-9 * max(self.weight, 1.0):
+            return float("inf")
+        return float(np.sqrt(max(self.cost, 0.0) / dof))
+
     def prediction_std(self, t) -> np.ndarray:
         """Standard error of the predicted position (m, 2-D RMS) at times t (s), shape t.shape.
 

@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dgrasp import paths
+from dgrasp.predict.change import make_detector
 from dgrasp.predict.predictor import PathPredictor
 from dgrasp.predict.rls import PathRLS
 
 CAMERA_NOISE = 0.001  # m: the camera observer's own error when observer.noise_std is 0 (measured ~1–2 mm)
+
+
+def forgetting_factor(spec) -> float:
+    """λ of the spec: predictor.lam, or exp(−1/(observer.rate_hz · predictor.memory_s)), or 1."""
+    p = spec.predictor
+    if p.memory_s is not None:
+        return math.exp(-1.0 / (spec.observer.rate_hz * p.memory_s))
+    return 1.0 if p.lam is None else p.lam
 
 
 def predictor_for(spec) -> PathPredictor:
@@ -18,12 +29,13 @@ def predictor_for(spec) -> PathPredictor:
         degree=p.degree,
         omega=paths.path_omega(spec.path) if p.omega == "path" else p.omega,
         oscillation=p.oscillation,
-        lam=p.lam,
+        lam=forgetting_factor(spec),
         delta=p.delta,
         converge_tol=p.converge_tol,
         min_observations=p.min_observations,
         horizon=p.horizon,
         converge_std=p.converge_std,
+        detector=make_detector(spec),
     )
 
 
@@ -41,8 +53,9 @@ def std_floor(spec) -> float:
     omega = p.omega if isinstance(p.omega, float) else paths.path_omega(spec.path)
     if p.oscillation == "circle":
         omega = omega * getattr(spec.path, "direction", 1)
-    fit = PathRLS(p.degree, omega, oscillation=p.oscillation, lam=p.lam, delta=p.delta)
-    memory = np.inf if p.lam == 1 else 1 / (obs.rate_hz * (1 - p.lam))
+    lam = forgetting_factor(spec)
+    fit = PathRLS(p.degree, omega, oscillation=p.oscillation, lam=lam, delta=p.delta)
+    memory = np.inf if lam == 1 else 1 / (obs.rate_hz * (1 - lam))
     duration = min(spec.planner.horizon, max(3.0, 10 * memory))
     grid = np.linspace(0.0, p.horizon, 20)
     best = np.inf
@@ -58,19 +71,19 @@ def std_floor(spec) -> float:
 
 
 def convergence_warning(spec) -> str | None:
-    """One line when the predictor's settings can never meet predictor.converge_std, naming the keys; else None."""
+    """One line when the predictor's settings can never meet predictor.converge_std, naming the keys; else None.
+
+    With forgetting (λ < 1) a full memory stands in for the standard-error test (PathPredictor.converged), so
+    only λ = 1 can be warned about."""
     p, obs = spec.predictor, spec.observer
+    if forgetting_factor(spec) < 1:
+        return None
     floor = std_floor(spec)
     if p.converge_std is None or floor <= p.converge_std:
         return None
-    memory = (
-        ""
-        if p.lam == 1
-        else f" (λ remembers ~{1 / (1 - p.lam):.0f} observations, {1 / (obs.rate_hz * (1 - p.lam)):.2f} s)"
-    )
     return (
-        f"warning: predictor.lam={p.lam:g}{memory} at observer.rate_hz={obs.rate_hz:g} and "
-        f"observer.noise_std={obs.noise_std:g}: the prediction's standard error over predictor.horizon="
-        f"{p.horizon:g} s is at best {floor * 1000:.1f} mm, so predictor.converge_std={p.converge_std:g} is met "
-        "only when the noise happens to look small: expect trials to end not_converged"
+        f"warning: at observer.rate_hz={obs.rate_hz:g} and observer.noise_std={obs.noise_std:g} the prediction's "
+        f"standard error over predictor.horizon={p.horizon:g} s is at best {floor * 1000:.1f} mm, so "
+        f"predictor.converge_std={p.converge_std:g} is met only when the noise happens to look small: expect "
+        "trials to end not_converged"
     )

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 
+import numpy as np
 import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
@@ -30,20 +31,37 @@ class Carrier(ABC):
 
 
 class LinearBelt(Carrier):
-    """A static belt box back at its home pose every step with base velocity = surface velocity (0, ±v, 0)."""
+    """A static belt box back at its home pose every step with base velocity = surface velocity v(t)·axis.
+
+    Along y (the default) the box spans the table's y extent at the belt's x; turned (path.angle, path.pose) it is
+    twice the table's diagonal long, centred where its centre line passes nearest the table's centre, and turned
+    to the belt's direction.
+    """
 
     def __init__(self, client: BulletClient, path: paths.LinearPath, spec, dt: float):
         self.client, self.path = client, path
-        (y0, y1), h = spec.scene.table_y, spec.scene.belt_height
-        self.home = [path.x, (y0 + y1) / 2, h / 2]
-        half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
+        (x0, x1), (y0, y1), h = spec.scene.table_x, spec.scene.table_y, spec.scene.belt_height
+        ux, uy = (float(v) for v in path.axis)
+        if ux == 0.0:  # along ±y
+            self.home, self.quat = [float(path.origin[0]), (y0 + y1) / 2, h / 2], (0, 0, 0, 1)
+            half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
+        else:
+            centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+            along = float((centre - path.origin) @ path.axis)
+            cx, cy = path.origin + along * path.axis
+            self.home = [float(cx), float(cy), h / 2]
+            self.quat = client.getQuaternionFromEuler([0.0, 0.0, math.atan2(uy, ux) - math.pi / 2])
+            half = [spec.scene.belt_width / 2, math.hypot(x1 - x0, y1 - y0), h / 2]
+        self.axis = (ux, uy)
         self.body = box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
+        if ux != 0.0:
+            client.resetBasePositionAndOrientation(self.body, self.home, self.quat)
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
 
     def update(self, t: float) -> None:
-        vy = self.path.direction * float(self.path.speed(t))
-        self.client.resetBasePositionAndOrientation(self.body, self.home, (0, 0, 0, 1))
-        self.client.resetBaseVelocity(self.body, [0.0, vy, 0.0], [0.0, 0.0, 0.0])
+        v = float(self.path.speed(t))
+        self.client.resetBasePositionAndOrientation(self.body, self.home, self.quat)
+        self.client.resetBaseVelocity(self.body, [self.axis[0] * v, self.axis[1] * v, 0.0], [0.0, 0.0, 0.0])
 
 
 class CarrierPlate(Carrier):

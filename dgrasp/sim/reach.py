@@ -9,13 +9,14 @@ from dgrasp.motion import grasp_height
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
+from dgrasp.spec.paths import ROBOT_BASE_XY
 
 SAMPLE_DT = 0.1  # s between path samples
 
 
 def path_reach(spec: ExperimentSpec) -> tuple[bool, str]:
     """(True, "") if some point of the path within the planning horizon can be grasped; else (False, why)."""
-    path = paths.from_spec(spec.path)
+    path = paths.from_spec(spec.path, base=ROBOT_BASE_XY[spec.robot])  # a posed belt at its range's midpoint
     ts = np.arange(0.0, spec.planner.horizon + SAMPLE_DT / 2, SAMPLE_DT)
     points = path.position(ts)
     headings = path.heading(ts)

@@ -11,6 +11,7 @@ import numpy as np
 import pybullet_data
 
 from dgrasp.sim import fetch_urdf
+from dgrasp.spec.paths import ROBOT_BASE_XY
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 
@@ -64,7 +65,7 @@ PANDA = RobotModel(
     finger_travel=0.04,
     finger_footprint=(0.029, 0.034),  # measured: the finger's collision hull, 2.9 cm along, 3.4 cm thick
     # Closer to the belt than the pre-grasp's 0.6 m: the Panda then reaches y = ±0.4 at the paper's 0.5 m hover.
-    base_xyz=(0.2, 0.0, 0.0),
+    base_xyz=(*ROBOT_BASE_XY["panda"], 0.0),
 )
 
 FETCH_TABLE_HEIGHT = 0.38  # floor to table top (m) of the Fetch's placement; see docs/fetch.md
@@ -89,7 +90,7 @@ FETCH = RobotModel(
     # The base stands on the floor, FETCH_TABLE_HEIGHT below the table top, with the shoulder pan axis at x = 0.2026:
     # the belt at x = 0.6 is then reachable for y in [-0.4, 0.4] from the 0.5 m hover down to the grasp height over
     # the whole torso range.
-    base_xyz=(0.17, 0.0, -FETCH_TABLE_HEIGHT),
+    base_xyz=(*ROBOT_BASE_XY["fetch"], -FETCH_TABLE_HEIGHT),
 )
 
 ROBOTS = {"panda": PANDA, "fetch": FETCH}

@@ -17,6 +17,7 @@ from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.carriers import box, make_carrier
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
+from dgrasp.spec.paths import ROBOT_BASE_XY
 
 TABLE_THICKNESS = 0.05
 
@@ -47,10 +48,18 @@ class World:
     """
 
     def __init__(
-        self, spec: ExperimentSpec, start_offset: float = 0.0, with_object: bool = True, visual: bool | None = None
+        self,
+        spec: ExperimentSpec,
+        start_offset: float = 0.0,
+        with_object: bool = True,
+        visual: bool | None = None,
+        path_rng: np.random.Generator | None = None,
     ):
-        """`visual`: load the robot's visual meshes (for cameras; default: when the observer is a camera)."""
+        """`visual`: load the robot's visual meshes (for cameras; default: when the observer is a camera).
+        `path_rng` draws what the path leaves to chance (a belt pose, a profile's changes; dgrasp.paths.from_spec);
+        without it ranges take their midpoints."""
         self.spec = spec
+        self.path_rng = path_rng
         self.with_object = with_object
         self.visual = spec.observer.type == "camera" if visual is None else visual
         self.dt = 1.0 / spec.sim.rate_hz
@@ -74,7 +83,7 @@ class World:
             mass=0.0,
             color=(0.75, 0.6, 0.45, 1),
         )
-        self.path = paths.from_spec(spec.path, offset=start_offset)
+        self.path = paths.from_spec(spec.path, start_offset, self.path_rng, ROBOT_BASE_XY[spec.robot])
         self.t = self.path.profile.start_time
         self.carrier = make_carrier(c, self.path, spec, self.dt)
         self.surface_z = spec.scene.belt_height

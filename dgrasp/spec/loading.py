@@ -5,14 +5,16 @@ from __future__ import annotations
 import copy
 import math
 import re
+import types
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
 from dgrasp.spec.paths import PATH_MODELS
+from dgrasp.spec.profiles import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
 from dgrasp.spec.types import SpecError
 from dgrasp.spec.yamlio import parse_yaml
@@ -70,7 +72,8 @@ def apply_override(data: dict, assignment: str) -> dict:
 
 
 def _kind(parts: Sequence[str]) -> str:
-    """'section', 'value' or 'unknown' for a dotted key of the schema (path keys of any path type)."""
+    """'section', 'value' or 'unknown' for a dotted key of the schema (path keys of any path type, profile keys of
+    any profile type, optional sections such as path.pose)."""
     models: list[Any] = [ExperimentSpec]
     for part in parts:
         fields = [m.model_fields[part] for m in models if part in m.model_fields]
@@ -79,12 +82,20 @@ def _kind(parts: Sequence[str]) -> str:
         if part == "path" and models == [ExperimentSpec]:
             models = list(PATH_MODELS.values())
             continue
-        models = [
-            f.annotation for f in fields if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)
-        ]
+        models = [m for f in fields for m in section_models(f.annotation)]
         if not models:
             return "value" if part == parts[-1] else "unknown"
     return "section"
+
+
+def section_models(annotation: Any) -> list[type[BaseModel]]:
+    """The section models a field's annotation allows: the model itself, or the models of a union (Annotated and
+    Optional unwrapped)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    if getattr(annotation, "__metadata__", None) is not None or get_origin(annotation) in (Union, types.UnionType):
+        return [m for a in get_args(annotation) for m in section_models(a)]
+    return []
 
 
 REMOVED = {  # keys that once existed: a clear error instead of "unknown key"
@@ -138,13 +149,19 @@ def _spec_error(exc: ValidationError, source: str, data: Any) -> SpecError:
             loc.append(str(part))
     if len(loc) >= 2 and loc[0] == "path" and loc[1] in tuple(PATH_MODELS):
         del loc[1]
+    if len(loc) >= 3 and loc[:2] == ["path", "profile"] and loc[2] in tuple(PROFILE_MODELS):
+        del loc[2]
     key = ".".join(loc)
     msg = item + err["msg"]
+    family = ("profile", PROFILE_MODELS) if loc[-1:] == ["profile"] else ("path", PATH_MODELS)
     if err["type"] == "extra_forbidden":
         msg = "unknown key" + _allowed_keys(loc, data)
     elif err["type"] == "union_tag_invalid":
-        msg = f"unknown path type {err['input'].get('type')!r}; allowed: {', '.join(tuple(PATH_MODELS))}"
-        key = "path.type"
+        msg = f"unknown {family[0]} type {err['input'].get('type')!r}; allowed: {', '.join(tuple(family[1]))}"
+        key = f"{key}.type" if family[0] == "profile" else "path.type"
+    elif err["type"] == "union_tag_not_found":
+        msg = f"missing; allowed: {', '.join(tuple(family[1]))}"
+        key = f"{key}.type"
     elif err["type"] == "value_error":
         msg = msg.removeprefix("Value error, ")
         head, colon, rest = msg.partition(": ")
@@ -164,6 +181,9 @@ def _allowed_keys(loc: list[str], data: Any) -> str:
         if part == "path":
             tag = data.get("path", {}).get("type", "linear") if isinstance(data, dict) else "linear"
             model = PATH_MODELS.get(tag)
+        elif part == "profile" and model in PATH_MODELS.values():
+            profile = data.get("path", {}).get("profile", {}) if isinstance(data, dict) else {}
+            model = PROFILE_MODELS.get(profile.get("type") if isinstance(profile, dict) else None)
         else:
             model = field.annotation
         if not (isinstance(model, type) and issubclass(model, BaseModel)):

@@ -10,6 +10,7 @@ from typing import Any, Literal, Union, get_args, get_origin
 from pydantic import BaseModel
 
 from dgrasp.spec.paths import PATH_MODELS
+from dgrasp.spec.profiles import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
 
 _BOUNDS = (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤"))
@@ -34,21 +35,45 @@ def reference() -> list[dict]:
 
 
 def _path_rows() -> list[dict]:
-    """path.type, then each path key once per distinct definition, tagged with the path types that have it."""
-    rows = [
-        {
-            "key": "path.type",
-            "types": None,
-            "default": "linear",
-            "allowed": " \\| ".join(PATH_MODELS),
-            "description": "Path shape; selects which path keys apply.",
-        }
+    """path.type, then each path key once per distinct definition, tagged with the path types that have it; the
+    profile's keys (path.profile.*) tagged with the profile types, and the pose's (path.pose.*)."""
+    rows = [_choice_row("path.type", PATH_MODELS, "linear", "Path shape; selects which path keys apply.")]
+    rows += _tagged_rows("path", PATH_MODELS, skip=("profile", "pose"))
+    rows.append(
+        _choice_row(
+            "path.profile.type", PROFILE_MODELS, "constant", "Speed profile after the first observation (see below)."
+        )
+    )
+    rows += _tagged_rows("path.profile", PROFILE_MODELS)
+    pose = PATH_MODELS["linear"].model_fields["pose"]
+    rows.append({**_row("path.pose", pose), "types": ["linear", "sinusoidal"], "universe": len(PATH_MODELS)})
+    pose_model = next(a for a in get_args(pose.annotation) if isinstance(a, type) and issubclass(a, BaseModel))
+    rows += [
+        {**_row(f"path.pose.{name}", field), "types": None, "universe": 0}
+        for name, field in pose_model.model_fields.items()
     ]
-    for tag, sub in PATH_MODELS.items():
+    return rows
+
+
+def _choice_row(key: str, models: dict, default: str, description: str) -> dict:
+    return {
+        "key": key,
+        "types": None,
+        "universe": 0,
+        "default": default,
+        "allowed": " \\| ".join(models),
+        "description": description,
+    }
+
+
+def _tagged_rows(prefix: str, models: dict, skip: tuple[str, ...] = ()) -> list[dict]:
+    """Each key of a family of models once per distinct definition, tagged with the models' names that have it."""
+    rows: list[dict] = []
+    for tag, sub in models.items():
         for sub_name, sub_field in sub.model_fields.items():
-            if sub_name == "type":
+            if sub_name == "type" or sub_name in skip:
                 continue
-            row = _row(f"path.{sub_name}", sub_field)
+            row = {**_row(f"{prefix}.{sub_name}", sub_field), "universe": len(models)}
             same = next((r for r in rows if {**r, "types": None} == {**row, "types": None}), None)
             if same:
                 same["types"].append(tag)
@@ -62,7 +87,7 @@ def reference_markdown() -> str:
     lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
     for row in reference():
         key = f"`{row['key']}`"
-        if row["types"] and len(row["types"]) < len(PATH_MODELS):
+        if row["types"] and len(row["types"]) < row.get("universe", len(PATH_MODELS)):
             key += f" ({', '.join(row['types'])})"
         default = "`auto`" if row["default"] == "auto" else f"`{row['default']}`"
         lines.append(f"| {key} | {default} | {row['allowed']} | {row['description']} |")
@@ -104,6 +129,8 @@ def allowed_text(annotation: Any, metadata: list | tuple = ()) -> str:
 def _member_text(annotation: Any) -> str:
     if annotation is type(None):
         return "null"
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return "a section"
     if get_origin(annotation) is Literal:
         return " \\| ".join(str(a) for a in get_args(annotation))
     if annotation is str:

@@ -11,10 +11,11 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
-from dgrasp.spec.paths import LinearPathSpec, PathSpec, path_extent
+from dgrasp.spec.paths import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.types import Int, Num, Pair, Section
 
 Degree = Annotated[Int, Field(ge=0, le=4)]
+PROFILE_CHANGE_KEYS = {"step": "at", "ramp": "at", "stop_and_go": "run_s", "segments": "length", "random": "rate"}
 IK_CALL_S = 0.0005  # s per IK solve: the median of a solve on the reference machine (0.35–0.45 ms), rounded up
 
 
@@ -99,7 +100,28 @@ class PredictorSpec(Section):
         description="Where the cos/sin pair goes: both axes (the paper's), x or y only, or one rotating pair "
         "shared by x and y (a circle).",
     )
-    lam: Annotated[Num, Field(gt=0, le=1)] = Field(1.0, description="RLS forgetting factor λ, 0 < λ ≤ 1.")
+    lam: Annotated[Num, Field(gt=0, le=1)] | None = Field(
+        None, description="RLS forgetting factor λ, 0 < λ ≤ 1; null: 1 (no forgetting), or from memory_s."
+    )
+    memory_s: Annotated[Num, Field(gt=0, le=600)] | None = Field(
+        None,
+        description="The fit's memory instead of lam (s): λ = exp(−1/(observer.rate_hz · memory_s)), the same "
+        "memory at any observation rate; giving both is an error.",
+    )
+    detector: Annotated[str, Strict()] = Field(
+        "off",
+        description="Change detection on the fit's innovations: off, or cusum (a CUSUM of the normalised "
+        "innovations; on an alarm the fit restarts from the estimated onset of the change).",
+        json_schema_extra={"choices": "dgrasp.predict.change:DETECTORS"},
+    )
+    detect_threshold: Annotated[Num, Field(gt=0, le=1000)] = Field(
+        35.0,
+        description="Alarm threshold h of the detector's statistic (normalised innovation units); 35: no false "
+        "alarm in 3000 s of simulated 2 mm, 60 Hz observation, a ±0.2 m/s step found within 0.09 s.",
+    )
+    detect_drift: Annotated[Num, Field(ge=0, le=100)] = Field(
+        2.0, description="Allowance k subtracted from each normalised innovation beyond its mean (2 for x and y)."
+    )
     delta: Annotated[Num, Field(gt=0)] = Field(1e8, description="Initial covariance P(0) = δ·I.")
     converge_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
         0.002, description="Converged when the predicted path moves less than this between updates (m)."
@@ -127,6 +149,21 @@ class PredictorSpec(Section):
         if isinstance(value, list | tuple) and len(value) == 2 and all(ok(v) for v in value):
             return (value[0], value[1])
         raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {value!r}")
+
+    @field_validator("detector")
+    @classmethod
+    def _known_detector(cls, value: str) -> str:
+        from dgrasp.predict.change import DETECTORS
+
+        if value not in DETECTORS:
+            raise ValueError(f"predictor.detector: unknown detector {value!r}; allowed: {', '.join(DETECTORS)}")
+        return value
+
+    @model_validator(mode="after")
+    def _one_memory(self) -> PredictorSpec:
+        if self.lam is not None and self.memory_s is not None:
+            raise ValueError("predictor.memory_s: give predictor.lam or predictor.memory_s, not both")
+        return self
 
 
 class PlannerSpec(Section):
@@ -233,7 +270,7 @@ class ExperimentSpec(Section):
         if self.gripper.max_opening <= self.object.size:
             raise ValueError(f"gripper.max_opening: must exceed object.size = {self.object.size} m")
         limits = {"x": self.scene.table_x, "y": self.scene.table_y}
-        for key, axis, (a, b) in path_extent(self.path, self.object.size):
+        for key, axis, (a, b) in path_extent(self.path, self.object.size, ROBOT_BASE_XY[self.robot]):
             lo, hi = limits[axis]
             if a < lo or b > hi:
                 raise ValueError(
@@ -243,4 +280,16 @@ class ExperimentSpec(Section):
         px, py = self.arm.pregrasp
         if not (limits["x"][0] <= px <= limits["x"][1] and limits["y"][0] <= py <= limits["y"][1]):
             raise ValueError("arm.pregrasp: must lie over the table")
+        self._change_in_budget()
         return self
+
+    def _change_in_budget(self) -> None:
+        """A profile whose first change could come only after the trial's sim-time budget is an error."""
+        profile = self.path.profile
+        bound = profile.first_change_bound(self.path.speed)
+        if bound is not None and bound >= self.sim.max_sim_s:
+            key = PROFILE_CHANGE_KEYS[profile.type]
+            raise ValueError(
+                f"path.profile.{key}: the first change would come at {bound:g} s, after sim.max_sim_s = "
+                f"{self.sim.max_sim_s:g} s"
+            )
