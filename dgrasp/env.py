@@ -38,17 +38,20 @@ def world_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
 
 
 @functools.lru_cache(maxsize=8)
-def _setting(key: str):
+def _setting(key: str, plane: bool):
     from dgrasp.sim.kinematics import ArmResources
     from dgrasp.sweep import tpose_table
+    from dgrasp.tpose_plane import tpose_plane
 
     spec = ExperimentSpec.model_validate_json(key)
-    return ArmResources(spec), tpose_table(spec)
+    return ArmResources(spec), tpose_plane(spec) if plane else tpose_table(spec)
 
 
 def setting_resources(spec: ExperimentSpec):
-    """This process's (ArmResources, t_pose table) for a setting: built once, shared by its trials."""
-    return _setting(sections_json(spec, "resources"))
+    """This process's (ArmResources, t_pose table or plane) for a setting: built once, shared by its trials."""
+    from dgrasp.tpose_plane import uses_plane
+
+    return _setting(sections_json(spec, "resources"), uses_plane(spec))
 
 
 class Env:

@@ -257,11 +257,11 @@ def run_batch(
 ) -> list[dict]:
     """Run every (point, trial) not in `done`; journal and return the new records."""
     from dgrasp.sweep import tpose_table
+    from dgrasp.tpose_plane import tpose_plane, uses_plane
 
-    for spec in {
-        p.spec.model_dump_json(include={"robot", "sim", "scene", "arm", "object", "planner"}): p.spec for p in points
-    }.values():
-        tpose_table(spec, workers=workers)
+    sections = {"robot", "sim", "scene", "arm", "object", "planner"}
+    for spec in {p.spec.model_dump_json(include=sections) + str(uses_plane(p.spec)): p.spec for p in points}.values():
+        (tpose_plane if uses_plane(spec) else tpose_table)(spec, workers=workers)
     done = done or set()
     jobs, where = [], {}
     for point in points:

@@ -99,6 +99,7 @@ class InterceptPlanner:
     object_size: float | None = None  # cube edge (m); with `opening`, enables the approach-corridor check
     opening: float | None = None  # finger opening while waiting (m)
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
+    t_pose_xy: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # t_pose(points, yaws); else t_pose(y)
 
     def plan(self, now: float, predict: Callable[[np.ndarray], np.ndarray], spent: float = 0.0) -> InterceptPlan:
         """Plan at trial time `now` (s) from the prediction `predict(T) -> (N, 2)`; `spent` is compute already
@@ -111,7 +112,8 @@ class InterceptPlanner:
             return self._none(now, start, mark, "horizon reached")
         P = np.asarray(predict(T), dtype=float)
         headings = path_headings(P)
-        tp = np.asarray(self.t_pose(P[:, 1]), dtype=float) + self.bias
+        table = self.t_pose_xy(P, headings) if self.t_pose_xy is not None else self.t_pose(P[:, 1])
+        tp = np.asarray(table, dtype=float) + self.bias
         arrive = now + spent + self.compute.model.expected(self.k) + tp
         usable = np.isfinite(tp) & np.isfinite(P).all(axis=1) & self.in_workspace(P)
         ok = usable & (T - (arrive + self.t_gripper) > self.margin)

@@ -43,7 +43,7 @@ class Robot(Protocol):
 
     q_pregrasp: np.ndarray
     z_grasp: float
-    t_pose: Callable[[np.ndarray], np.ndarray]
+    t_pose: Any  # the t_pose table: t_pose(y) along the pre-grasp line, t_pose.at(points, yaws) anywhere (s)
     finger_footprint: tuple[float, float]
     ledger: Any  # the trial's ComputeLedger: read-only for controllers
 

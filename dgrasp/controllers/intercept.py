@@ -241,6 +241,7 @@ class InterceptController(Controller):
 
         return InterceptPlanner(
             t_pose=robot.t_pose,
+            t_pose_xy=robot.t_pose.at,
             t_gripper=self.t_gripper,
             horizon=p.horizon,
             dt=p.dt,

@@ -19,7 +19,7 @@ from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.ik import ChargedIK
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
-from dgrasp.timing import TPoseTable
+from dgrasp.timing import TPosePlane, TPoseTable
 
 
 class ArmResources:
@@ -63,7 +63,11 @@ class Kinematics:
     """
 
     def __init__(
-        self, res: ArmResources, table: TPoseTable, ledger: ComputeLedger, joint_positions: Callable[[], np.ndarray]
+        self,
+        res: ArmResources,
+        table: TPoseTable | TPosePlane,
+        ledger: ComputeLedger,
+        joint_positions: Callable[[], np.ndarray],
     ):
         self.res, self.t_pose, self.ledger, self.joint_positions = res, table, ledger, joint_positions
         self.q_pregrasp = res.q_pregrasp
@@ -72,12 +76,14 @@ class Kinematics:
         self.spec = res.spec
         self._ik = ChargedIK(res.ik, ledger)
 
-    def reach(self, xy: np.ndarray, yaw: float) -> Reach:
-        """Plan the t_pose motion to (x, y) for one candidate, charged, within planner.ik_timeout."""
+    def reach(self, xy: np.ndarray, yaw: float, q_start=None) -> Reach:
+        """Plan the t_pose motion to (x, y) for one candidate, charged, within planner.ik_timeout: from the
+        pre-grasp pose, or from the joints `q_start` (a re-plan from where the arm is)."""
         spec, ledger = self.spec, self.ledger
         before = ledger.charged_s
         ik = ChargedIK(self.res.ik, ledger, Budget(ledger, spec.planner.ik_timeout))
-        plan = moves.plan_grasp(self.res.planning_arm, ik, self.q_pregrasp, xy, yaw, spec.arm.hover, self.z_grasp)
+        q0 = self.q_pregrasp if q_start is None else np.asarray(q_start, dtype=float)
+        plan = moves.plan_grasp(self.res.planning_arm, ik, q0, xy, yaw, spec.arm.hover, self.z_grasp)
         duration = plan.duration if plan.ok else float("nan")
         return Reach(plan.ok, duration, plan.reason, plan.ik_wall_s, plan, ledger.charged_s - before, plan.ik_calls)
 

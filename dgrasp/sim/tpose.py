@@ -33,12 +33,14 @@ class SweepContext:
         self.t0 = self.world.t
         self.state = self.world.save()
 
-    def measure(self, iteration: int, y: float) -> dict:
-        """One row of tpose.csv for the grasp at (x_pregrasp, y)."""
+    def measure(self, iteration: int, y: float, x: float | None = None, yaw: float | None = None) -> dict:
+        """One row of tpose.csv for the grasp at (x, y) (default x: the pre-grasp's) with the fingers across `yaw`
+        (rad; default the sweep's)."""
         spec, world = self.spec, self.world
         world.restore(self.state, self.t0)
-        x = spec.arm.pregrasp[0]
-        plan = moves.plan_grasp(world.arm, self.ik, self.q_pregrasp, (x, y), self.yaw, spec.arm.hover, self.z_grasp)
+        x = spec.arm.pregrasp[0] if x is None else x
+        yaw = self.yaw if yaw is None else yaw
+        plan = moves.plan_grasp(world.arm, self.ik, self.q_pregrasp, (x, y), yaw, spec.arm.hover, self.z_grasp)
         row = {
             "iteration": iteration,
             "y": y,
@@ -89,6 +91,20 @@ class SweepContext:
                 settled_at = None
         actual = (settled_at - start) if settled_at is not None else float("nan")
         return actual, err
+
+    def plan_yaws(self, x: float, y: float, yaws) -> list[float]:
+        """The planned t_pose (s) of grasps at (x, y) across each of `yaws` (rad), without running them; NaN if
+        unreachable. Reach hardly depends on the yaw (172 of 174 reachable grid points of the Panda reached every
+        yaw), so a point unreachable at the first yaw is not tried at the others: an unreachable point costs its
+        IK's full iterations, ~5× a reachable one."""
+        spec, arm = self.spec, self.world.arm
+        out: list[float] = []
+        for yaw in yaws:
+            plan = moves.plan_grasp(arm, self.ik, self.q_pregrasp, (x, y), yaw, spec.arm.hover, self.z_grasp)
+            out.append(plan.duration if plan.ok else float("nan"))
+            if not out[0] == out[0]:
+                return [float("nan")] * len(yaws)
+        return out
 
 
 MEASURED = ("t_pose_estimate", "t_pose_actual", "offset", "t_transfer", "t_descent", "joint_distance", "final_error_mm")

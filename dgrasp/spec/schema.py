@@ -184,6 +184,12 @@ class PlannerSpec(Section):
     tpose_table: Literal["auto"] | str = Field(
         "auto", description="t_pose table: a tpose.csv path, or auto (find or build a cached one)."
     )
+    tpose_grid: Literal["auto", "line", "plane"] = Field(
+        "auto",
+        description="Where the t_pose table is measured: line (along the pre-grasp x, the paper's), plane (over the "
+        "table at every grasp yaw, for belts at any pose), auto (plane for a belt with path.angle or path.pose).",
+    )
+    tpose_step: Annotated[Num, Field(ge=0.02, le=0.5)] = Field(0.1, description="Grid spacing of the t_pose plane (m).")
     compute_time: Literal["model", "measured"] = Field(
         "model",
         description="Charge compute to the sim clock by a fixed model (deterministic) or by wall time.",
@@ -281,6 +287,13 @@ class ExperimentSpec(Section):
         if not (limits["x"][0] <= px <= limits["x"][1] and limits["y"][0] <= py <= limits["y"][1]):
             raise ValueError("arm.pregrasp: must lie over the table")
         self._change_in_budget()
+        turned = getattr(self.path, "turned", False)
+        plane = self.planner.tpose_grid == "plane" or (self.planner.tpose_grid == "auto" and turned)
+        if plane and self.planner.tpose_table != "auto":
+            raise ValueError(
+                "planner.tpose_table: a t_pose file is a table along the pre-grasp line; the plane a belt at any pose "
+                "needs (planner.tpose_grid) is built and cached automatically: use auto"
+            )
         return self
 
     def _change_in_budget(self) -> None:
