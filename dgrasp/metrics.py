@@ -22,7 +22,11 @@ NAN = float("nan")
 
 @dataclass(frozen=True)
 class TrialResult:
-    """One row of trials.csv. Times are sim seconds from the first observation unless named *_wall_s."""
+    """One row of trials.csv. Times are sim seconds from the first observation unless named *_wall_s.
+
+    `t_change` is the first change of the path's speed profile (NaN if none), `t_change_detected` the predictor's
+    first alarm and `detections` their count, `replans` the plans made after the first commitment;
+    `pose_distance` / `pose_angle` the belt pose drawn for the trial by path.pose (m, degrees; NaN otherwise)."""
 
     trial: int
     seed: int
@@ -65,6 +69,12 @@ class TrialResult:
     pred_err_h100: float = NAN
     pred_err_h200: float = NAN
     pred_err_h300: float = NAN
+    t_change: float = NAN
+    t_change_detected: float = NAN
+    detections: int = 0
+    replans: int = 0
+    pose_distance: float = NAN
+    pose_angle: float = NAN
     detail: str = ""
     example: list | None = field(default=None, compare=False, repr=False)
 
@@ -145,20 +155,28 @@ class Recorder:
             self.t_lifted = decision.t
 
     def _committed(self, decision: Committed) -> None:
-        """Prediction error against horizon (vs the carrier's path) and, for an example, the decision's geometry."""
+        """Prediction error against horizon (vs the carrier's path) at the first commitment and, for an example, the
+        decision's geometry; a re-plan's commitment moves the intercept whose prediction error is measured."""
+        first = self.plan is None
         plan = self.plan = decision.plan
         c = plan.chosen
         self.predicted_at_intercept = np.asarray(decision.predict(np.array([c.t])))[0]
-        ahead = plan.now + np.array(HORIZONS)
-        predicted = np.asarray(decision.predict(ahead))
-        truth = self.world.path.position(ahead)
-        for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
-            self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
+        self.actual_at_intercept = None
+        if first:
+            ahead = plan.now + np.array(HORIZONS)
+            predicted = np.asarray(decision.predict(ahead))
+            truth = self.world.path.position(ahead)
+            for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
+                self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
         if self.example is None:
             return
+        if not first:
+            self.example.append(("replan", plan.now, c.xy[0], c.xy[1], True))
         ts = np.arange(plan.now, plan.now + 3.0, 0.02)
-        self.example += [("prediction", t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
-        self.example += [("candidate", k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates]
+        kind = "prediction" if first else "replan_prediction"
+        self.example += [(kind, t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
+        if first:
+            self.example += [("candidate", k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates]
         self.example.append(("chosen", c.t, c.xy[0], c.xy[1], True))
 
     def _closed(self, decision: Closed) -> None:
@@ -200,6 +218,8 @@ class Recorder:
         if self.predicted_at_intercept is not None and self.actual_at_intercept is not None:
             pred_error = float(np.linalg.norm(self.predicted_at_intercept - self.actual_at_intercept))
         ledger = env.ledger
+        path = env.world.path
+        pose = getattr(path, "pose", None)
         return TrialResult(
             **{
                 "trial": env.trial,
@@ -216,6 +236,9 @@ class Recorder:
                 "close_offset": float(self.close_offset),
                 "lateral_error": float(self.lateral_error),
                 "start_offset": env.start_offset,
+                "t_change": float(path.profile.first_change),
+                "pose_distance": float(pose.distance) if pose is not None else NAN,
+                "pose_angle": float(pose.angle) if pose is not None else NAN,
                 **controller.metrics(),
                 **env.observer.stats(),
                 "frames_missed_watching": self.missed_watching,

@@ -44,7 +44,7 @@ def run_trial(
             recorder.fail(*_world_failure(exc, controller))
         t_end = env.world.t
         if example:
-            _example_end(env, recorder, t_end)
+            _example_end(env, recorder, t_end, controller)
         return recorder.result(controller, t_end, time.perf_counter() - wall0)
 
 
@@ -78,11 +78,22 @@ def _world_failure(exc, controller: Controller) -> tuple[Failure, str]:
     return Failure.MISSED, f"the object left the table ({exc.detail})"
 
 
-def _example_end(env: Env, recorder: Recorder, t_end: float) -> None:
-    """The example's robot base and the carrier's true path up to the trial's end."""
+def _example_end(env: Env, recorder: Recorder, t_end: float, controller: Controller) -> None:
+    """The example's robot base, the carrier's true path up to the trial's end, where the object was when the
+    profile first changed ("change") and when the predictor detected changes ("detected")."""
+    import math
+
     import numpy as np
 
     bx, by, _ = env.world.model.base_xyz
     recorder.example.append(("robot", 0.0, float(bx), float(by), ""))
+    path = env.world.path
     ts = np.arange(0.0, t_end, 0.02)
-    recorder.example += [("truth", t, x, y, "") for t, (x, y) in zip(ts, env.world.path.position(ts), strict=True)]
+    recorder.example += [("truth", t, x, y, "") for t, (x, y) in zip(ts, path.position(ts), strict=True)]
+    marks = [("change", path.profile.first_change)]
+    predictor = getattr(controller, "predictor", None)
+    marks += [("detected", d.t) for d in getattr(predictor, "detections", [])]
+    for kind, t in marks:
+        if not math.isnan(t) and t <= t_end:
+            x, y = path.position(t)
+            recorder.example.append((kind, float(t), float(x), float(y), ""))

@@ -4,6 +4,10 @@ environment's step results and the robot's charged kinematics).
 observe → converge → plan (charged; the world runs while it thinks) → move above the intercept → descend → wait,
 re-timing the close from new observations and shifting the gripper when the predicted crossing point moves →
 close t_gripper before the object's arrival → squeeze → plan the lift (charged) → lift → hold.
+
+When the prediction moves beyond what the wait can absorb (replan.py: the object would come before the gripper is
+down, or pass beside it), the controller re-plans from where the arm is (up to planner.max_replans times): at the
+end of the transfer instead of descending, or, once down, by lifting back to the hover height first.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import numpy as np
 
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
 from dgrasp.controllers.refine import ArrivalRefiner
+from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, InterceptPlanner
 from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
@@ -21,6 +26,8 @@ from dgrasp.timing import gripper_close_time
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
 EPS = 1e-9  # s: a wait "until T" ends at the first step at or after T − EPS
+CHECK_STD = 0.01  # m: a committed plan is judged broken only by a prediction this certain at the arrival
+LATE_CLOSE = 0.05  # s: closing this much later than the object's arrival needs may still catch it
 
 
 class InterceptController(Controller):
@@ -42,6 +49,10 @@ class InterceptController(Controller):
         self.plan_wall = 0.0
         self.refiner: ArrivalRefiner | None = None
         self.lift = None
+        self.replans = 0  # commitments after the first
+        self.replan_due = ""  # why the committed plan no longer holds ("": it does)
+        self.start_q = None  # joints a re-plan starts from (None: the pre-grasp pose)
+        self.checked = -1  # observations when the plan was last checked
 
     # -- the controller protocol ---------------------------------------------------------------------------
 
@@ -74,7 +85,8 @@ class InterceptController(Controller):
 
     @property
     def committed(self) -> bool:
-        return self.plan is not None
+        """A plan is being carried out (not while the arm holds to re-plan)."""
+        return self.plan is not None and self.start_q is None
 
     def gave_up(self) -> Failure:
         """Never converged; candidates refused by their IK budget in some pass (the time it wasted is the cause of
@@ -110,6 +122,9 @@ class InterceptController(Controller):
             "t_arrival_refined": refiner.t_arrival_refined if refiner else nan,
             "corrections": refiner.corrections if refiner else 0,
             "omega": float(omega) if omega is not None else nan,
+            "t_change_detected": self.predictor.detector.first if self.predictor.detector is not None else nan,
+            "detections": len(self.predictor.detections),
+            "replans": self.replans,
         }
 
     # -- phases: each returns True when the world must step, False to run the next phase now ----------------
@@ -154,6 +169,8 @@ class InterceptController(Controller):
         return True
 
     def _commit(self, plan: InterceptPlan, t: float, out: list) -> None:
+        self.replans += self.plan is not None
+        self.replan_due, self.start_q = "", None
         self.plan = plan
         self.report(Committed(plan, self.predictor.predict))
         self.phase = Phase.MOVING
@@ -166,7 +183,10 @@ class InterceptController(Controller):
 
     def _moving(self, t: float, out: list) -> bool:
         if self._wait(t):
+            self._check(self.motion_end + self.plan.payload.descent.duration)
             return True
+        if self.replan_due:
+            return self._replan()
         self.phase = Phase.DESCENDING
         self._follow(self.plan.payload.descent.motion, t, out)
         return False
@@ -186,6 +206,8 @@ class InterceptController(Controller):
             motion, start = move
             self._follow(motion, start, out)
         if t >= refiner.t_arrive - self.t_gripper - EPS and not t < self.motion_end:
+            if self._check(t):
+                return self._lift_to_replan(t, out)
             refiner.t_arrival_refined = refiner.t_arrive
             self.phase, self.stage = Phase.CLOSING, "squeeze"
             g = self.spec.gripper
@@ -193,6 +215,53 @@ class InterceptController(Controller):
             self.until = t + self.t_gripper
             return False
         return True
+
+    # -- re-planning after commitment (replan.py) -------------------------------------------------------------
+
+    def _check(self, ready: float) -> bool:
+        """After a new observation: does the committed grasp still hold, by a prediction certain enough at the
+        arrival (CHECK_STD, from a fit of min_observations at least)? Sets `replan_due` (why not) while re-plans
+        are left; True when one is due. `ready` is when the gripper is down (s)."""
+        p = self.predictor
+        spec = self.spec
+        if self.replans >= spec.planner.max_replans or p.n == self.checked or p.fit_n < p.min_observations:
+            return bool(self.replan_due)
+        self.checked = p.n
+        c = self.plan.chosen
+        guess = self.refiner.t_arrive if self.phase == Phase.WAITING else c.t
+        seen = drift(p.predict, c.xy, guess, ready, self.t_gripper, lateral_tolerance(spec), LATE_CLOSE)
+        if seen.broken and float(p.uncertainty(np.array([seen.t_arrive]))[0]) <= CHECK_STD:
+            self.replan_due = seen.broken
+        return bool(self.replan_due)
+
+    def _replan(self) -> bool:
+        """At a hover pose: plan again from these joints (the next observing pass, charged as any)."""
+        self.start_q = self.hold_q.copy()
+        self.last_reason = f"re-plan: {self.replan_due}"
+        self.phase, self.observed = Phase.OBSERVING, -1
+        return False
+
+    def _lift_to_replan(self, t: float, out: list) -> bool:
+        """Down at the grasp point, the object will not come between the fingers: rise to the hover height (a
+        charged vertical move), then re-plan there."""
+        before = self.robot.ledger.charged_s
+        c, z = self.plan.chosen, self.plan.payload.target[2]
+        up = self.robot.plan_vertical(self.hold_q, c.xy, z, self.spec.arm.hover, self.plan.payload.yaw)
+        if not up.ok:
+            self.replan_due = ""
+            return True
+        self.phase = Phase.MOVING
+        self._follow(up.motion, t + self.robot.ledger.charged_s - before, out)
+        return False
+
+    def _reach(self, xy, yaw):
+        """A candidate's grasp plan from the pre-grasp pose, or from where a re-plan starts."""
+        if self.start_q is None:
+            return self.robot.reach(xy, yaw)
+        return self.robot.reach(xy, yaw, q_start=self.start_q)
+
+    def _t_pose_xy(self, points, yaws):
+        return from_here(self.robot.t_pose.at, self.start_q)(points, yaws)
 
     def _closing(self, t: float, out: list) -> bool:
         if self._wait(t):
@@ -241,14 +310,14 @@ class InterceptController(Controller):
 
         return InterceptPlanner(
             t_pose=robot.t_pose,
-            t_pose_xy=robot.t_pose.at,
+            t_pose_xy=self._t_pose_xy,
             t_gripper=self.t_gripper,
             horizon=p.horizon,
             dt=p.dt,
             k=p.k,
             spacing=p.spacing,
             margin=p.margin,
-            reach=robot.reach,
+            reach=self._reach,
             compute=robot.ledger,
             in_workspace=in_workspace,
             object_size=spec.object.size,

@@ -11,6 +11,7 @@ REFINE_WINDOW = 0.5  # arrival-time refinement searches ± this around the curre
 MAX_CORRECTIONS = 3  # gripper shifts while waiting for the object
 CORRECT_TOL = 0.0015  # shift the gripper when the predicted crossing point is this far from it (m)
 ARRIVAL_DT = 0.002  # s: the refinement's search step
+WIDE_WINDOW = 3.0  # s: the search when the arrival is at the edge of REFINE_WINDOW
 
 
 class ArrivalRefiner:
@@ -29,7 +30,7 @@ class ArrivalRefiner:
             return None
         self.seen = self.predictor.n
         predict = self.predictor.predict
-        self.t_arrive = arrival_time(predict, self.point, self.t_arrive, REFINE_WINDOW, ARRIVAL_DT)
+        self.t_arrive = arrival(predict, self.point, self.t_arrive)
         crossing = np.asarray(predict(np.array([self.t_arrive])))[0]
         if self.corrections >= MAX_CORRECTIONS or np.linalg.norm(crossing - self.point) <= CORRECT_TOL or moving:
             return None
@@ -40,5 +41,15 @@ class ArrivalRefiner:
         if not (move.ok and start + move.duration < self.t_arrive - t_gripper):
             return None
         self.point, self.corrections = crossing, self.corrections + 1
-        self.t_arrive = arrival_time(predict, self.point, self.t_arrive, REFINE_WINDOW, ARRIVAL_DT)
+        self.t_arrive = arrival(predict, self.point, self.t_arrive)
         return move.motion, start
+
+
+def arrival(predict, point, guess: float) -> float:
+    """The predicted arrival at `point` within REFINE_WINDOW of `guess`; if it lies on the window's edge (the
+    object's motion changed, say, and the arrival moved by more than the window), searched again within
+    WIDE_WINDOW."""
+    t = arrival_time(predict, point, guess, REFINE_WINDOW, ARRIVAL_DT)
+    if abs(abs(t - guess) - REFINE_WINDOW) < ARRIVAL_DT / 2:
+        t = arrival_time(predict, point, guess, WIDE_WINDOW, ARRIVAL_DT)
+    return t

@@ -206,6 +206,11 @@ class PlannerSpec(Section):
     margin: Annotated[Num, Field(ge=0, le=5)] = Field(
         0.05, description="Slack required between the arm's arrival and the object's (s)."
     )
+    max_replans: Annotated[Int, Field(ge=0, le=20)] = Field(
+        3,
+        description="Re-plans allowed after commitment when the prediction moves beyond the gripper's tolerance "
+        "(the object would come before the gripper is down, or pass beside it); 0: never, as in the paper.",
+    )
     refine_arrival: Annotated[bool, Strict()] = Field(
         True,
         description="Keep observing during the approach and re-time the close to the latest predicted arrival "
