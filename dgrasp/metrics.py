@@ -170,8 +170,9 @@ class Recorder:
                 self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
         if self.example is None:
             return
-        if not first:
-            self.example.append(("replan", plan.now, c.xy[0], c.xy[1], True))
+        if not first:  # where the object was when the controller re-planned
+            x, y = self.world.path.position(plan.now)
+            self.example.append(("replan", plan.now, float(x), float(y), True))
         ts = np.arange(plan.now, plan.now + 3.0, 0.02)
         kind = "prediction" if first else "replan_prediction"
         self.example += [(kind, t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]

@@ -25,6 +25,7 @@ from dgrasp.catalog import (
     combine,
     compute_cost_table,
     find_sources,
+    forgetting_table,
     horizon_columns,
     is_compute_cost,
     paper_rows,
@@ -38,6 +39,7 @@ from dgrasp.figures.studies import (
     plot_compute_cost,
     plot_failure_reasons,
     plot_pred_error_vs_horizon,
+    plot_success_vs_forgetting,
     plot_success_vs_speed,
     plot_trial_topdown,
 )
@@ -64,6 +66,7 @@ __all__ = [  # the figure API, and the catalog names `dgrasp plot` callers alrea
     "plot_ik_time",
     "plot_offset",
     "plot_pred_error_vs_horizon",
+    "plot_success_vs_forgetting",
     "plot_success_vs_speed",
     "plot_tpose",
     "plot_trial_topdown",
@@ -145,6 +148,9 @@ def figure_plan(sources: Sequence[Source]) -> Plan:
     cost = compute_cost_table(sources)
     if cost is not None:
         plan.append(("compute_cost", partial(plot_compute_cost, cost)))
+    forgetting = forgetting_table(sources)
+    if forgetting is not None:
+        plan.append(("success_vs_forgetting", partial(plot_success_vs_forgetting, forgetting)))
     for s in sources:
         plan += _topdown_plan(s)
     return plan
@@ -194,7 +200,12 @@ def _topdown_plan(source: Source) -> Plan:
 
 
 def _representative_point(source: Source, points: list[int]) -> int:
-    """The setting a run's top-down figure shows: the one nearest the paper's speed, else the first."""
+    """The setting a run's top-down figure shows: the first whose example trial re-planned after a detected
+    change, else the one nearest the paper's speed, else the first."""
+    kinds = source.examples.groupby("point")["kind"].agg(set)
+    eventful = [p for p in points if {"detected", "replan"} <= kinds.get(p, set())]
+    if eventful:
+        return eventful[0]
     if source.summary is None or "speed" not in source.summary.columns:
         return points[0]
     speed = source.summary["speed"].astype(float)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from dgrasp import evaluate, plots, render, report, sweep
@@ -21,6 +21,21 @@ CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 # IK budget per candidate is raised to 2 s so that only the charged time, not the timeout, decides.
 COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
 COST_SETS = ("planner.ik_timeout=2",)
+# Every study of changing speeds runs each controller listed here: add ",track" once the tracking controller lands.
+CONTROLLERS = "controller.type=intercept"
+LAMBDAS = "predictor.lam=1.0,0.995,0.98,0.95"
+MEMORIES = "predictor.memory_s=0.5,1,2"
+DETECTOR = "predictor.detector=off,cusum"
+# The profiles of the forgetting study: the spec and its --set options. The step's time is drawn per trial in
+# [0.3, 1.5] s (path.profile.at: [0.3, 1.5] in profiles.yaml).
+PROFILE_STUDIES = {
+    "constant": ("linear.yaml", ()),
+    "step-up": ("profiles.yaml", ()),
+    "step-down": ("profiles.yaml", ("path.speed=0.3", "path.profile.to=0.1")),
+    "segments": ("segments.yaml", ()),
+    "random": ("random_speed.yaml", ()),
+}
+VARY = "path.profile.type=constant,segments"
 
 
 @dataclass(frozen=True)
@@ -49,10 +64,39 @@ STUDIES = (
     Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
     Study("circular.yaml", "camera-circular", (), CAMERA),
     Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
+    # Speeds that change: λ and memory_s with the detector off and on, per profile (the success-vs-λ figure) ...
+    *(
+        Study(spec, f"forgetting/{name}/{kind}", (grid, DETECTOR, CONTROLLERS), sets)
+        for name, (spec, sets) in PROFILE_STUDIES.items()
+        for kind, grid in (("lam", LAMBDAS), ("memory", MEMORIES))
+    ),
+    # ... Akinola et al.'s vary-speed profile on the linear belt at 0.1 and 0.3 m/s ...
+    Study("segments.yaml", "profiles/segments", ("path.speed=0.1,0.3", DETECTOR, CONTROLLERS)),
+    # ... and their protocol: random belt poses, constant and vary-speed, at their 3 and 5 cm/s and beyond.
+    Study("akinola.yaml", "akinola/task", ("path.speed=0.03,0.05", VARY, CONTROLLERS)),
+    Study("akinola.yaml", "akinola/beyond", ("path.speed=0.1,0.2,0.3,0.5", VARY, CONTROLLERS)),
 )
 
 
 SWEEPS = (("tpose", ()), ("tpose-fetch", ("robot=fetch",)))
+
+
+PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 150  # the t_pose plane's lookup against executed moves
+
+
+def run_plane_check(workers: int | None) -> None:
+    """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
+    from dgrasp import tpose_plane
+    from dgrasp.results import RunFolder
+
+    spec = load_spec(EXPERIMENTS / PLANE_SPEC)
+    out = RESULTS / "tpose-plane"
+    run = RunFolder(out, "tpose-plane", spec).start()
+    plane = tpose_plane.tpose_plane(spec, workers=workers)
+    frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=workers)
+    tpose_plane.write_check(frame, out)
+    run.finish("ok", samples=len(frame))
+    print(f"\ntpose-plane: {tpose_plane.lookup_summary(frame)}", flush=True)
 
 
 def run_sweep(out: str, sets: tuple[str, ...], workers: int | None) -> None:
@@ -105,8 +149,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
+    parser.add_argument("--only", metavar="PREFIX", help="only the studies whose folder starts with PREFIX (no sweep)")
+    parser.add_argument("--trials", type=int, default=None, help="trials per setting instead of each study's")
     args = parser.parse_args(argv)
     start = time.perf_counter()
+    if args.only:
+        for study in STUDIES:
+            if study.out.startswith(args.only):
+                run_study(replace(study, trials=args.trials or study.trials), args.workers)
+        return 0
     if args.media_only:
         run_media()
         try:
@@ -116,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     for out, sets in SWEEPS:
         run_sweep(out, sets, args.workers)
+    run_plane_check(args.workers)
     for study in STUDIES:
         run_study(study, args.workers)
     run_media()

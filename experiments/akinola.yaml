@@ -8,8 +8,8 @@ name: akinola
 seed: 0
 robot: panda
 scene:
-  table_x: [-0.5, 1.1]
-  table_y: [-0.9, 0.9]
+  table_x: [-0.7, 1.3]
+  table_y: [-1.0, 1.0]
 path:
   type: linear
   speed: 0.05

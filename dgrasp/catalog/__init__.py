@@ -44,7 +44,14 @@ from dgrasp.catalog.sources import (
     spec_name,
 )
 from dgrasp.catalog.stats import trials_to_exceed, wilson_interval
-from dgrasp.catalog.studies import COMPUTE_KEY, compute_cost_table, is_compute_cost
+from dgrasp.catalog.studies import (
+    COMPUTE_KEY,
+    compute_cost_table,
+    forgetting_table,
+    is_compute_cost,
+    is_forgetting,
+    profile_text,
+)
 
 __all__ = [
     "COMPUTE_KEY",
@@ -67,14 +74,17 @@ __all__ = [
     "combine",
     "compute_cost_table",
     "find_sources",
+    "forgetting_table",
     "geometry_differences",
     "grid_keys",
     "horizon_columns",
     "is_compute_cost",
+    "is_forgetting",
     "labelled",
     "layout_differences",
     "paper_rows",
     "parse_argv",
+    "profile_text",
     "read_run_info",
     "read_spec",
     "read_table",

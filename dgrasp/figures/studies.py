@@ -143,7 +143,8 @@ def _candidates(ax: Axes, candidates: pd.DataFrame) -> None:
 
 def plot_trial_topdown(examples: pd.DataFrame, point: int | None = None, label: str = "") -> Figure:
     """Top-down view (m, table frame) of one trial: true path, observations, the prediction at the decision,
-    the IK candidates (feasible ○, infeasible ×), the chosen intercept, and the object and gripper at the grasp."""
+    the IK candidates (feasible ○, infeasible ×), the chosen intercept, and the object and gripper at the grasp;
+    where the speed changed, where the predictor detected it, and each re-plan with its prediction."""
     point = int(examples["point"].iloc[0]) if point is None else point
     rows = examples[examples["point"] == point]
     kind = {k: rows[rows["kind"] == k] for k in rows["kind"].unique()}
@@ -155,8 +156,13 @@ def plot_trial_topdown(examples: pd.DataFrame, point: int | None = None, label: 
         ax.scatter(obs["x"], obs["y"], s=6, color="tab:blue", label=f"observations ({len(obs)})")
     if len(pred := kind.get("prediction", empty)):
         ax.plot(pred["x"], pred["y"], ls="--", color="tab:orange", label="prediction at decision")
+    if len(again := kind.get("replan_prediction", empty)):
+        ax.plot(again["x"], again["y"], ls=":", color="tab:red", label="prediction at re-plan")
     _candidates(ax, kind.get("candidate", empty))
     for name, marker, size, color, text in (
+        ("change", "X", 110, "tab:red", "speed changes"),
+        ("detected", "v", 80, "tab:cyan", "change detected"),
+        ("replan", "D", 70, "tab:pink", "object when re-planning"),
         ("chosen", "*", 180, "gold", "chosen intercept"),
         ("object", "s", 60, "tab:purple", "object at grasp"),
         ("gripper", "P", 60, "black", "gripper at grasp"),
@@ -199,4 +205,26 @@ def plot_compute_cost(table: pd.DataFrame, label: str = "") -> Figure:
     time_ax.set(ylabel="grasp time (s), successful trials", title=title("Grasp time (mean ± std)", label))
     time_ax.set_ylim(bottom=0)
     fig.legend(*rate_ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize="small")
+    return fig
+
+
+def plot_success_vs_forgetting(table: pd.DataFrame, label: str = "") -> Figure:
+    """Success rate (Wilson 95 % intervals) against the forgetting factor λ in effect (memory_s converted at the
+    observer's rate), one panel per speed profile, one line per controller, memory key (lam, memory_s) and
+    change detector (off, cusum)."""
+    profiles = list(dict.fromkeys(table["profile"]))
+    fig, axes = new_figure(max(8.0, 3.4 * len(profiles) + 1.0), 4.8, ncols=len(profiles))
+    styles = {("lam", "off"): ("o", "-"), ("lam", "cusum"): ("s", "-"), ("memory_s", "off"): ("^", "--")}
+    for ax, profile in zip(axes, profiles, strict=True):
+        rows = table[table["profile"] == profile]
+        for (controller, memory, detector), line in rows.groupby(["controller", "memory", "detector"], sort=False):
+            marker, ls = styles.get((memory, detector), ("D", "--"))
+            line = line.sort_values("lam")
+            text = f"{controller}, {memory}, detector {detector} ({_trials_text(line['trials'])})"
+            _wilson_bars(ax, line["lam"], line, marker=marker, ls=ls, label=text)
+        ax.set(xlabel="forgetting factor λ in effect", ylim=(0, 1.05), title=profile)
+    axes[0].set_ylabel("success rate")
+    fig.suptitle(title("Success against λ per speed profile (95 % Wilson intervals)", label))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize="small")
     return fig

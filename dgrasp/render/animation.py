@@ -200,8 +200,9 @@ def start_time(spec: ExperimentSpec) -> float:
     """The trial's first sim time: the start of the carrier's ramp (−ramp; the start jitter shifts the path, not
     the clock)."""
     from dgrasp import paths
+    from dgrasp.spec.paths import ROBOT_BASE_XY
 
-    return float(paths.from_spec(spec.path).profile.start_time)
+    return float(paths.from_spec(spec.path, base=ROBOT_BASE_XY[spec.robot]).profile.start_time)
 
 
 # -- scene.png --------------------------------------------------------------------------------------------------
