@@ -17,6 +17,7 @@ from dgrasp.failures import Failure
 
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
 WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
+ACCEL_WINDOW_S = 0.05  # measured joint accelerations are averaged over this (s)
 NAN = float("nan")
 
 
@@ -54,6 +55,9 @@ class TrialResult:
     close_offset: float = NAN
     lateral_error: float = NAN
     corrections: int = 0
+    replans: int = 0
+    peak_qd_ratio: float = NAN
+    peak_qdd_ratio: float = NAN
     start_offset: float = NAN
     omega: float = NAN
     frames: int = 0
@@ -72,7 +76,6 @@ class TrialResult:
     t_change: float = NAN
     t_change_detected: float = NAN
     detections: int = 0
-    replans: int = 0
     pose_distance: float = NAN
     pose_angle: float = NAN
     detail: str = ""
@@ -106,13 +109,16 @@ class Recorder:
         self.example: list | None = [] if example else None
         self.failure, self.detail = "", ""
         self.success, self.grasp_time = False, NAN
-        self.plan = None
+        self.committed = None
         self.predicted_at_intercept = None
         self.actual_at_intercept = None
         self.horizon_errors: dict[str, float] = {}
         self.close_offset = self.lateral_error = NAN
         self.missed_watching = 0
         self.t_lifted = NAN
+        self.v_limit, self.a_limit = env.robot.datasheet_v, env.robot.datasheet_a
+        self.qd_history: list[np.ndarray] = []
+        self.peak_qd = self.peak_qdd = 0.0
 
     # -- after each step --------------------------------------------------------------------------------------
 
@@ -122,21 +128,41 @@ class Recorder:
             self.example += [("observation", o.t, o.x, o.y, "") for o in step.observations]
         if step.missed and phase in (Phase.OBSERVING, Phase.THINKING):
             self.missed_watching += step.missed  # the arm is still parked: a miss here is perception's own
-        c = self.plan.chosen if self.plan is not None else None
+        c = self.committed
         if c is not None and self.actual_at_intercept is None and step.t >= c.t:
             self.actual_at_intercept = self.world.object_state().position[:2].copy()
+        if phase != Phase.CLOSING:
+            self._joint_peaks()
+        else:
+            self.qd_history.clear()
         if step.t > self.spec.sim.max_sim_s:
             raise Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
-        if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING):
+        if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING, Phase.TRACKING):
             self._check_collisions(phase)
+
+    def _joint_peaks(self) -> None:
+        """The arm's measured joint velocity, and its acceleration over ACCEL_WINDOW_S (a contact impulse or a
+        one-step transient of the joint controllers does not dominate it), against the datasheet limits. Not while
+        the fingers squeeze the object on its carrier (CLOSING): the carrier then drives the wrist through them."""
+        qd = self.world.arm.qd()
+        self.peak_qd = max(self.peak_qd, float(np.max(np.abs(qd) / self.v_limit)))
+        history = self.qd_history
+        history.append(qd)
+        n = max(1, round(ACCEL_WINDOW_S / self.world.dt))
+        if len(history) > n:
+            qdd = (qd - history.pop(0)) / (n * self.world.dt)
+            self.peak_qdd = max(self.peak_qdd, float(np.max(np.abs(qdd) / self.a_limit)))
 
     def _check_collisions(self, phase: Phase) -> None:
         w = self.world
+        touched = w.arm_contacts()  # one query a step; most steps touch nothing
+        if not touched:
+            return
         for body, what in ((w.carrier.body, "the carrier"), (w.table, "the table")):
-            link = w.arm_touches(body)
+            link = touched.get(body, "")
             if link:
                 raise Stop(Failure.COLLISION, f"{link} touched {what} at t = {w.t:.3f} s")
-        link = w.arm_touches(w.object) if phase in (Phase.MOVING, Phase.DESCENDING) else ""
+        link = touched.get(w.object, "") if phase in (Phase.MOVING, Phase.DESCENDING, Phase.TRACKING) else ""
         if link:
             raise Stop(Failure.COLLISION, f"{link} hit the object while {phase.value} at t = {w.t:.3f} s")
 
@@ -157,13 +183,12 @@ class Recorder:
     def _committed(self, decision: Committed) -> None:
         """Prediction error against horizon (vs the carrier's path) at the first commitment and, for an example, the
         decision's geometry; a re-plan's commitment moves the intercept whose prediction error is measured."""
-        first = self.plan is None
-        plan = self.plan = decision.plan
-        c = plan.chosen
-        self.predicted_at_intercept = np.asarray(decision.predict(np.array([c.t])))[0]
+        first = self.committed is None
+        self.committed = decision
+        self.predicted_at_intercept = np.asarray(decision.predict(np.array([decision.t])))[0]
         self.actual_at_intercept = None
         if first:
-            ahead = plan.now + np.array(HORIZONS)
+            ahead = decision.now + np.array(HORIZONS)
             predicted = np.asarray(decision.predict(ahead))
             truth = self.world.path.position(ahead)
             for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
@@ -171,14 +196,14 @@ class Recorder:
         if self.example is None:
             return
         if not first:  # where the object was when the controller re-planned
-            x, y = self.world.path.position(plan.now)
-            self.example.append(("replan", plan.now, float(x), float(y), True))
-        ts = np.arange(plan.now, plan.now + 3.0, 0.02)
+            x, y = self.world.path.position(decision.now)
+            self.example.append(("replan", decision.now, float(x), float(y), True))
+        ts = np.arange(decision.now, decision.now + 3.0, 0.02)
         kind = "prediction" if first else "replan_prediction"
         self.example += [(kind, t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
         if first:
-            self.example += [("candidate", k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates]
-        self.example.append(("chosen", c.t, c.xy[0], c.xy[1], True))
+            self.example += [("candidate", t, x, y, feasible) for t, x, y, feasible in decision.candidates]
+        self.example.append(("chosen", decision.t, decision.xy[0], decision.xy[1], True))
 
     def _closed(self, decision: Closed) -> None:
         """Where the object is, relative to the grasp point, when the fingers reach its width (m): along the path
@@ -235,6 +260,8 @@ class Recorder:
                 "ik_solves": ledger.solves,
                 "compute_wall_s": ledger.wall_s,
                 "close_offset": float(self.close_offset),
+                "peak_qd_ratio": self.peak_qd,
+                "peak_qdd_ratio": self.peak_qdd,
                 "lateral_error": float(self.lateral_error),
                 "start_offset": env.start_offset,
                 "t_change": float(path.profile.first_change),

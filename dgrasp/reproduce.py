@@ -1,28 +1,35 @@
 """`make reproduce`: regenerate results/ from experiments/ — the t_pose sweep, the evaluations, the figures and
 results/README.md. Every study here is an ordinary run folder, the same as the CLI would write.
+
+`--full` (`make reproduce-full`) runs the headline settings instead, FULL_TRIALS trials each for every controller
+(results/full/), then the figures and README of everything under results/. `--trials N` sets the trials of every
+study run; `--estimate` runs ESTIMATE_TRIALS trials of each setting and prints what each study would cost.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgrasp import evaluate, plots, render, report, sweep
+from dgrasp import evaluate, plots, render, report, runner, sweep
 from dgrasp.spec import load_spec
 
 EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
 SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
+LINEAR_SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5,0.7,1.0"
+LINEAR_RUN_UP = ("path.start_distance=0.6",)  # at 1 m/s a 0.7 m run-up and its ramp would start off the table
+CONTROLLERS = "controller.type=intercept,track"
 CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 # How slow may planning be? Per-solve IK cost from dgrasp's measured 0.5 ms to the paper's TRAC-IK mean of 94 ms; the
 # IK budget per candidate is raised to 2 s so that only the charged time, not the timeout, decides.
 COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
 COST_SETS = ("planner.ik_timeout=2",)
-# Every study of changing speeds runs each controller listed here: add ",track" once the tracking controller lands.
-CONTROLLERS = "controller.type=intercept"
 LAMBDAS = "predictor.lam=1.0,0.995,0.98,0.95"
 MEMORIES = "predictor.memory_s=0.5,1,2"
 DETECTOR = "predictor.detector=off,cusum"
@@ -50,11 +57,11 @@ class Study:
 
 
 STUDIES = (
-    Study("paper.yaml", "paper"),
-    Study("paper.yaml", "fetch-paper", (), ("robot=fetch",)),
-    Study("linear.yaml", "linear", (SPEEDS, "path.direction=-1,1")),
-    Study("circular.yaml", "circular", (SPEEDS,)),
-    Study("sinusoidal.yaml", "sinusoidal", (SPEEDS,)),
+    Study("paper.yaml", "paper", (CONTROLLERS,)),
+    Study("paper.yaml", "fetch-paper", (CONTROLLERS,), ("robot=fetch",)),
+    Study("linear.yaml", "linear", (LINEAR_SPEEDS, "path.direction=-1,1", CONTROLLERS), LINEAR_RUN_UP),
+    Study("circular.yaml", "circular", (SPEEDS, CONTROLLERS)),
+    Study("sinusoidal.yaml", "sinusoidal", (SPEEDS, CONTROLLERS)),
     Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),
     Study("linear.yaml", "ablations/k", ("planner.k=1,4,16",), ("path.speed=0.3",)),
     Study("linear.yaml", "ablations/noise", ("observer.noise_std=0,0.002,0.005",), ("path.speed=0.3",)),
@@ -78,43 +85,86 @@ STUDIES = (
 )
 
 
+FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower bound of 0.992
+
+
+def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
+    """The headline settings, powered: the paper's geometry at 0.1 m/s with both robots, the belt at 0.5 m/s, the
+    circle and the sinusoid at 0.3 m/s, each for every controller in dgrasp.controllers.CONTROLLERS."""
+    from dgrasp.controllers import CONTROLLERS
+
+    controllers = ("controller.type=" + ",".join(CONTROLLERS),)
+    return (
+        Study("paper.yaml", "full/paper", controllers, ("path.speed=0.1",), trials),
+        Study("paper.yaml", "full/fetch-paper", controllers, ("robot=fetch", "path.speed=0.1"), trials),
+        Study("linear.yaml", "full/linear-0.5", controllers, ("path.speed=0.5",), trials),
+        Study("circular.yaml", "full/circular-0.3", controllers, ("path.speed=0.3",), trials),
+        Study("sinusoidal.yaml", "full/sinusoidal-0.3", controllers, ("path.speed=0.3",), trials),
+    )
+
+
 SWEEPS = (("tpose", ()), ("tpose-fetch", ("robot=fetch",)))
+
+
+@dataclass(frozen=True)
+class Where:
+    """Where the studies run and write: the results folder, worker processes, the backend and its scheduler."""
+
+    results: Path = RESULTS
+    workers: int | None = None
+    backend: str = "local"
+    scheduler: str | None = None
 
 
 PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 150  # the t_pose plane's lookup against executed moves
 
 
-def run_plane_check(workers: int | None) -> None:
+def run_plane_check(where: Where) -> None:
     """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
     from dgrasp import tpose_plane
     from dgrasp.results import RunFolder
 
     spec = load_spec(EXPERIMENTS / PLANE_SPEC)
-    out = RESULTS / "tpose-plane"
+    out = where.results / "tpose-plane"
     run = RunFolder(out, "tpose-plane", spec).start()
-    plane = tpose_plane.tpose_plane(spec, workers=workers)
-    frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=workers)
+    plane = tpose_plane.tpose_plane(spec, workers=where.workers)
+    frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=where.workers)
     tpose_plane.write_check(frame, out)
     run.finish("ok", samples=len(frame))
     print(f"\ntpose-plane: {tpose_plane.lookup_summary(frame)}", flush=True)
 
 
-def run_sweep(out: str, sets: tuple[str, ...], workers: int | None) -> None:
+def run_sweep(out: str, sets: tuple[str, ...], where: Where) -> None:
     spec = load_spec(EXPERIMENTS / "tpose.yaml", sets)
     ys = sweep.y_values(81, 0.4, -0.4, spec)
-    frame = sweep.run_to_folder(spec, ys, RESULTS / out, workers=workers)
+    frame = sweep.run_to_folder(spec, ys, where.results / out, workers=where.workers)
     print(f"\n{out}: {sweep.summary_text(frame)}", flush=True)
 
 
-def run_study(study: Study, workers: int | None) -> None:
+def study_points(study: Study) -> list:
+    return evaluate.grid_points(load_spec(EXPERIMENTS / study.spec, study.sets), study.grid)
+
+
+def run_study(study: Study, where: Where) -> None:
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
-    points = evaluate.grid_points(spec, study.grid)
-    evaluate.check_feasible(points, workers)
+    points = study_points(study)
+    evaluate.check_feasible(points, where.workers)
     for warning in evaluate.convergence_warnings(points):
         print(f"{study.out}: {warning}", flush=True)
-    argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(RESULTS / study.out)]
+    out = where.results / study.out
+    argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(out), "--trials", str(study.trials)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
-    result = evaluate.run_to_folder(spec, points, RESULTS / study.out, study.trials, workers=workers, argv=argv)
+    result = evaluate.run_to_folder(
+        spec,
+        points,
+        out,
+        study.trials,
+        workers=where.workers,
+        backend=where.backend,
+        scheduler=where.scheduler,
+        argv=argv,
+        force=True,  # regenerate: start over
+    )
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 
@@ -124,9 +174,9 @@ ANIMATION_SIZE, ANIMATION_FPS = (480, 360), 15.0  # ~0.15 MB a GIF (the limit fo
 SCENE_SPEC = "linear.yaml"
 
 
-def run_media() -> None:
+def run_media(results: Path = RESULTS) -> None:
     """results/figures/scene.png and trial_<path>.gif (both deterministic: the same bytes on a rerun)."""
-    figures = RESULTS / "figures"
+    figures = results / "figures"
     scene = render.write_scene(load_spec(EXPERIMENTS / SCENE_SPEC), figures / "scene.png")
     print(f"\n{scene} written", flush=True)
     for name in ANIMATIONS:
@@ -137,41 +187,88 @@ def run_media() -> None:
         print(render.summary_text(info), flush=True)
 
 
-def run_figures() -> None:
+def run_figures(results: Path = RESULTS) -> None:
     """The figures (`dgrasp plot results`), then results/README.md exactly as `dgrasp report results` writes it."""
-    figures = RESULTS / "figures"
-    written = plots.plot_all(plots.find_sources([RESULTS]), figures)
-    report.build_readme([RESULTS], RESULTS / "README.md", figures)
-    print(f"\n{len(written)} figure files in {figures}; {RESULTS / 'README.md'} written", flush=True)
+    figures = results / "figures"
+    written = plots.plot_all(plots.find_sources([results]), figures)
+    report.build_readme([results], results / "README.md", figures)
+    print(f"\n{len(written)} figure files in {figures}; {results / 'README.md'} written", flush=True)
+
+
+ESTIMATE_TRIALS = 2  # timed trials per setting for --estimate (after one that warms the setting's resources)
+
+
+def estimate(studies: Sequence[Study], workers: int) -> str:
+    """What each study costs: ESTIMATE_TRIALS trials of each of its settings timed here, one after another,
+    scaled to its trial count; as a table of CPU seconds and of wall seconds on `workers` processes."""
+    from dgrasp.trial import run_trial
+
+    rows, total = [], 0.0
+    for study in studies:
+        points = study_points(study)
+        cpu = 0.0
+        for point in points:
+            run_trial(point.spec, 0)
+            start = time.perf_counter()
+            for trial in range(1, 1 + ESTIMATE_TRIALS):
+                run_trial(point.spec, trial)
+            cpu += (time.perf_counter() - start) / ESTIMATE_TRIALS * study.trials
+        total += cpu
+        rows.append(f"| {study.out} | {len(points)} | {study.trials} | {cpu:.0f} | {cpu / workers:.0f} |")
+        print(rows[-1], flush=True)
+    head = f"| study | settings | trials each | CPU s | wall s on {workers} |\n|---|---|---|---|---|"
+    return "\n".join([head, *rows, f"| all | | | {total:.0f} | {total / workers:.0f} |"])
+
+
+def _picked(study: Study, wanted: str) -> bool:
+    """--only: a study's folder, or a folder above it ("forgetting/" or "forgetting")."""
+    return study.out == wanted or study.out.startswith(wanted.rstrip("/") + "/")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
-    parser.add_argument("--only", metavar="PREFIX", help="only the studies whose folder starts with PREFIX (no sweep)")
-    parser.add_argument("--trials", type=int, default=None, help="trials per setting instead of each study's")
+    parser.add_argument("--full", action="store_true", help=f"the headline settings, {FULL_TRIALS} trials each")
+    parser.add_argument("--trials", type=int, default=None, help="trials per setting of every study run")
+    parser.add_argument("--estimate", action="store_true", help="print what each study costs; run none")
+    parser.add_argument("--backend", choices=("local", "dask"), default="local", help="where trials run")
+    parser.add_argument("--scheduler", default=None, help="Dask scheduler address (with --backend dask)")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the results folder (default: results)")
+    parser.add_argument(
+        "--only", default=None, help="only these studies (folders, or folders above them; comma-separated)"
+    )
     args = parser.parse_args(argv)
+    where = Where(args.out, args.workers, args.backend, args.scheduler)
     start = time.perf_counter()
+    studies = full_studies(args.trials or FULL_TRIALS) if args.full else STUDIES
+    if args.trials and not args.full:
+        studies = tuple(dataclasses.replace(s, trials=args.trials) for s in studies)
     if args.only:
-        for study in STUDIES:
-            if study.out.startswith(args.only):
-                run_study(replace(study, trials=args.trials or study.trials), args.workers)
+        wanted = args.only.split(",")
+        unknown = [w for w in wanted if not any(_picked(s, w) for s in studies)]
+        if unknown:
+            parser.error(f"--only: no study {', '.join(unknown)}")
+        studies = tuple(s for s in studies if any(_picked(s, w) for w in wanted))
+    if args.estimate:
+        print(estimate(studies, args.workers or runner.default_workers()))
         return 0
     if args.media_only:
-        run_media()
+        run_media(where.results)
         try:
-            run_figures()
+            run_figures(where.results)
         except plots.NoResultsError as exc:
-            print(f"{exc}; {RESULTS / 'README.md'} not written", flush=True)
+            print(f"{exc}; {where.results / 'README.md'} not written", flush=True)
         return 0
-    for out, sets in SWEEPS:
-        run_sweep(out, sets, args.workers)
-    run_plane_check(args.workers)
-    for study in STUDIES:
-        run_study(study, args.workers)
-    run_media()
-    run_figures()
+    for out, sets in () if args.full or args.only else SWEEPS:
+        run_sweep(out, sets, where)
+    if not (args.full or args.only):
+        run_plane_check(where)
+    for study in studies:
+        run_study(study, where)
+    if not (args.full or args.only):
+        run_media(where.results)
+    run_figures(where.results)
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
 

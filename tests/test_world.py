@@ -180,3 +180,22 @@ def test_a_turned_belt_carries_the_cube_along_its_angle():
     assert np.hypot(vx, vy) == pytest.approx(0.1, rel=0.005)
     dev = np.hypot(frame["x"] - frame["x_ref"], frame["y"] - frame["y_ref"])
     assert dev.max() < 0.002
+
+
+def test_arm_contacts_name_what_arm_touches_names():
+    spec = ExperimentSpec()
+    with World(spec) as world:
+        world.carrier.update = lambda t: None
+        world.arm.reset(world.model.ready, opening=0.0)
+        world.client.performCollisionDetection()
+        assert world.arm_contacts() == {}
+        hand = world.arm.ee_pose()[0]  # between the closed fingers: the cube is in both of them
+        world.client.resetBasePositionAndOrientation(world.object, list(hand), [0, 0, 0, 1])
+        world.client.resetBasePositionAndOrientation(
+            world.carrier.body, [hand[0], hand[1], hand[2] + 0.1], [0, 0, 0, 1]
+        )
+        world.client.performCollisionDetection()
+        touched = world.arm_contacts()
+        assert set(touched) >= {world.object, world.carrier.body}
+        for body in (world.object, world.carrier.body, world.table):
+            assert touched.get(body, "") == world.arm_touches(body)

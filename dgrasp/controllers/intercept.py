@@ -53,6 +53,17 @@ class InterceptController(Controller):
         self.replan_due = ""  # why the committed plan no longer holds ("": it does)
         self.start_q = None  # joints a re-plan starts from (None: the pre-grasp pose)
         self.checked = -1  # observations when the plan was last checked
+        self._converged_at = (-1, False)  # (predictor.n, predictor.converged()) of the last test
+        self._handlers = {
+            Phase.RAMP: self._ramp,
+            Phase.OBSERVING: self._observing,
+            Phase.THINKING: self._thinking,
+            Phase.MOVING: self._moving,
+            Phase.DESCENDING: self._descending,
+            Phase.WAITING: self._waiting,
+            Phase.CLOSING: self._closing,
+            Phase.LIFTING: self._lifting,
+        }
 
     # -- the controller protocol ---------------------------------------------------------------------------
 
@@ -69,16 +80,7 @@ class InterceptController(Controller):
     def act(self, step: StepResult):
         """Run the state machine at the step's time until a state needs the world to move on."""
         out: list = []
-        handlers = {
-            Phase.RAMP: self._ramp,
-            Phase.OBSERVING: self._observing,
-            Phase.THINKING: self._thinking,
-            Phase.MOVING: self._moving,
-            Phase.DESCENDING: self._descending,
-            Phase.WAITING: self._waiting,
-            Phase.CLOSING: self._closing,
-            Phase.LIFTING: self._lifting,
-        }
+        handlers = self._handlers
         while self.outcome is None and not handlers[self.phase](step.t, out):
             pass
         return tuple(out) or None
@@ -138,10 +140,18 @@ class InterceptController(Controller):
         self.phase = Phase.OBSERVING
         return True
 
+    def _converged(self) -> bool:
+        """predictor.converged(), tested once per observation: it changes only when an observation arrives, and
+        the test (the prediction and its standard error over the horizon) costs more than a physics step."""
+        p = self.predictor
+        if self._converged_at[0] != p.n:
+            self._converged_at = (p.n, p.converged())
+        return self._converged_at[1]
+
     def _observing(self, t: float, out: list) -> bool:
         p = self.predictor
-        if p.n == self.observed or not p.converged():
-            self.observed = p.n if p.converged() else self.observed
+        if p.n == self.observed or not self._converged():
+            self.observed = p.n if self._converged() else self.observed
             if t >= self.spec.planner.horizon:
                 self.finish(self.gave_up(), self.last_reason or "no intercept within the planning horizon")
             return True
@@ -172,7 +182,9 @@ class InterceptController(Controller):
         self.replans += self.plan is not None
         self.replan_due, self.start_q = "", None
         self.plan = plan
-        self.report(Committed(plan, self.predictor.predict))
+        c = plan.chosen
+        candidates = tuple((k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates)
+        self.report(Committed(plan.now, c.t, c.xy, self.predictor.predict, candidates))
         self.phase = Phase.MOVING
         self._follow(plan.payload.transfer.motion, t, out)
 

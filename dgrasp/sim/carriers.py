@@ -29,39 +29,72 @@ class Carrier(ABC):
     def update(self, t: float) -> None:
         """Pose and velocity of the carrier for the step starting at trial time t (s)."""
 
+    def restart(self, path: paths.Path) -> None:
+        """Carry `path` from its start, as a carrier built for it would (a reused world's next trial); the body's
+        state has been restored to the one it was built with."""
+        self.path = path
+
 
 class LinearBelt(Carrier):
     """A static belt box back at its home pose every step with base velocity = surface velocity v(t)·axis.
 
     Along y (the default) the box spans the table's y extent at the belt's x; turned (path.angle, path.pose) it is
     twice the table's diagonal long, centred where its centre line passes nearest the table's centre, and turned
-    to the belt's direction.
+    to the belt's direction. A belt placed per trial (path.pose) is always the long box, so a reused world
+    (restart) only moves it.
+
+    The speed depends on t alone (not on the start offset), so it is remembered by t for as long as the speed
+    profile stays the same: a reused world's trials share the same step times.
     """
 
     def __init__(self, client: BulletClient, path: paths.LinearPath, spec, dt: float):
         self.client, self.path = client, path
         (x0, x1), (y0, y1), h = spec.scene.table_x, spec.scene.table_y, spec.scene.belt_height
-        ux, uy = (float(v) for v in path.axis)
-        if ux == 0.0:  # along ±y
-            self.home, self.quat = [float(path.origin[0]), (y0 + y1) / 2, h / 2], (0, 0, 0, 1)
+        self.along_y = float(path.axis[0]) == 0.0 and getattr(spec.path, "pose", None) is None
+        self.centre, self.h = np.array([(x0 + x1) / 2, (y0 + y1) / 2]), h
+        if self.along_y:
             half = [spec.scene.belt_width / 2, (y1 - y0) / 2, h / 2]
         else:
-            centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
-            along = float((centre - path.origin) @ path.axis)
-            cx, cy = path.origin + along * path.axis
-            self.home = [float(cx), float(cy), h / 2]
-            self.quat = client.getQuaternionFromEuler([0.0, 0.0, math.atan2(uy, ux) - math.pi / 2])
             half = [spec.scene.belt_width / 2, math.hypot(x1 - x0, y1 - y0), h / 2]
-        self.axis = (ux, uy)
+        self._place(path)
         self.body = box(client, half, self.home, mass=0.0, color=(0.15, 0.15, 0.15, 1))
-        if ux != 0.0:
+        if not self.along_y:
             client.resetBasePositionAndOrientation(self.body, self.home, self.quat)
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
+        self._speeds: dict[float, float] = {}  # t (s) -> path speed (m/s)
+
+    def _place(self, path: paths.LinearPath) -> None:
+        """The box's home pose for `path`: at the belt's x along y, else centred nearest the table's centre."""
+        ux, uy = (float(v) for v in path.axis)
+        if self.along_y:
+            self.home, self.quat = [float(path.origin[0]), float(self.centre[1]), self.h / 2], (0, 0, 0, 1)
+        else:
+            along = float((self.centre - path.origin) @ path.axis)
+            cx, cy = path.origin + along * path.axis
+            self.home = [float(cx), float(cy), self.h / 2]
+            self.quat = self.client.getQuaternionFromEuler([0.0, 0.0, math.atan2(uy, ux) - math.pi / 2])
+        self.axis = (ux, uy)
+
+    def restart(self, path: paths.Path) -> None:
+        """Carry `path`: the box at its home pose for it (a belt drawn per trial moves), the speeds remembered only
+        while the profile is the same."""
+        try:
+            same = bool(path.profile == self.path.profile)
+        except (TypeError, ValueError):  # a profile that does not compare as a whole
+            same = False
+        if not same:
+            self._speeds = {}
+        self.path = path
+        self._place(path)
+        if not self.along_y:
+            self.client.resetBasePositionAndOrientation(self.body, self.home, self.quat)
 
     def update(self, t: float) -> None:
-        v = float(self.path.speed(t))
+        speed = self._speeds.get(t)
+        if speed is None:
+            speed = self._speeds[t] = float(self.path.speed(t))
         self.client.resetBasePositionAndOrientation(self.body, self.home, self.quat)
-        self.client.resetBaseVelocity(self.body, [self.axis[0] * v, self.axis[1] * v, 0.0], [0.0, 0.0, 0.0])
+        self.client.resetBaseVelocity(self.body, [self.axis[0] * speed, self.axis[1] * speed, 0.0], [0.0, 0.0, 0.0])
 
 
 class CarrierPlate(Carrier):
@@ -77,6 +110,14 @@ class CarrierPlate(Carrier):
         self.heading0 = float(path.heading(start_time))
         self.body = box(client, [half, half, self.z], [x, y, self.z], mass=0.0, color=(0.2, 0.3, 0.6, 1))
         client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def restart(self, path: paths.Path) -> None:
+        """The plate where a plate built for `path` would be: at its start, unturned (the heading is its zero)."""
+        self.path = path
+        start_time = path.profile.start_time
+        x, y = path.position(start_time)
+        self.heading0 = float(path.heading(start_time))
+        self.client.resetBasePositionAndOrientation(self.body, [float(x), float(y), self.z], (0, 0, 0, 1))
 
     def update(self, t: float) -> None:
         x, y = self.path.position(t)

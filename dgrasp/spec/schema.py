@@ -7,6 +7,7 @@ person writes them (`start_angle`) and radians per second for angular rates (`om
 
 from __future__ import annotations
 
+import reprlib
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
@@ -86,6 +87,12 @@ class ObserverSpec(Section):
         0.03, description="Sim time charged per camera frame under planner.compute_time: model (s)."
     )
 
+    @model_validator(mode="after")
+    def _looks_somewhere(self) -> ObserverSpec:
+        if self.eye is not None and self.eye == self.target:
+            raise ValueError(f"observer.eye: equals observer.target {list(self.target)}; the camera would see nothing")
+        return self
+
 
 class PredictorSpec(Section):
     degree: Degree | tuple[Degree, Degree] = Field(
@@ -148,7 +155,8 @@ class PredictorSpec(Section):
             return value
         if isinstance(value, list | tuple) and len(value) == 2 and all(ok(v) for v in value):
             return (value[0], value[1])
-        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {value!r}")
+        shown = reprlib.repr(value)  # short even for an alias bomb
+        raise ValueError(f"predictor.degree: must be an integer 0–4 or a pair [degree_x, degree_y], got {shown}")
 
     @field_validator("detector")
     @classmethod
@@ -168,7 +176,7 @@ class PredictorSpec(Section):
 
 class PlannerSpec(Section):
     horizon: Annotated[Num, Field(gt=0, le=120)] = Field(30.0, description="Planning timeline length (s).")
-    dt: Annotated[Num, Field(gt=0, le=1)] = Field(0.01, description="Planning timeline step (s).")
+    dt: Annotated[Num, Field(ge=0.001, le=1)] = Field(0.01, description="Planning timeline step (s).")
     k: Annotated[Int, Field(ge=1, le=256)] = Field(8, description="IK candidates sampled per plan.")
     spacing: Annotated[Num, Field(gt=0, le=0.5)] = Field(
         0.02, description="Distance between consecutive candidates along the predicted path (m)."
@@ -203,6 +211,13 @@ class PlannerSpec(Section):
         0.005,
         description="Sim time charged per planning pass (fit + timeline) under compute_time: model (s).",
     )
+    jacobian_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.0002, description="Sim time charged per Jacobian evaluation under compute_time: model (s)."
+    )
+    otg_call_s: Annotated[Num, Field(ge=0, le=1)] = Field(
+        0.0002,
+        description="Sim time charged per online trajectory generation (ruckig) under compute_time: model (s).",
+    )
     margin: Annotated[Num, Field(ge=0, le=5)] = Field(
         0.05, description="Slack required between the arm's arrival and the object's (s)."
     )
@@ -218,13 +233,78 @@ class PlannerSpec(Section):
     )
 
 
+class TrackSpec(Section):
+    rate_hz: Annotated[Num, Field(ge=10, le=240)] = Field(
+        60.0, description="Control ticks per second: each re-plans the arm's online trajectory (Hz)."
+    )
+    gain: Annotated[Num, Field(gt=0, le=100)] = Field(
+        10.0,
+        description="While tracking, the grasp frame moves at the object's predicted velocity plus this times its "
+        "distance from the object (1/s).",
+    )
+    approach_height: Annotated[Num, Field(ge=0.02, le=0.3)] = Field(
+        0.08, description="The arm meets the object this far above the grasp height, then descends with it (m)."
+    )
+    descend_speed: Annotated[Num, Field(gt=0, le=2)] = Field(
+        0.4, description="Descent speed of the grasp frame while tracking (m/s)."
+    )
+    close_above: Annotated[Num, Field(ge=0, le=0.1)] = Field(
+        0.02, description="Start closing the fingers when the grasp frame is this far above the grasp height (m)."
+    )
+    lift_speed: Annotated[Num, Field(gt=0, le=2)] = Field(0.5, description="Lift speed after the grasp (m/s).")
+    brake: Annotated[Num, Field(gt=0, le=20)] = Field(
+        3.0, description="After the grasp, the hand slows from the object's speed to rest at this rate (m/s²)."
+    )
+    meet_step: Annotated[Num, Field(gt=0, le=1)] = Field(
+        0.05, description="Spacing of the candidate meeting times tried when planning the approach (s)."
+    )
+    meet_horizon: Annotated[Num, Field(gt=0, le=10)] = Field(
+        2.0, description="The latest meeting time tried, after the decision (s)."
+    )
+    replan_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
+        0.005, description="A re-plan is counted when the meeting point moves more than this between ticks (m)."
+    )
+    meet_slack: Annotated[Num, Field(ge=0, le=2)] = Field(
+        0.3,
+        description="A meeting time is taken only if the arm's fastest approach needs at most 1/(1 + this) of the "
+        "time left: the slack lets the approach follow a changing prediction.",
+    )
+    on_tol: Annotated[Num, Field(gt=0, le=0.05)] = Field(
+        0.004, description="The descent starts once the grasp frame is this close to the object, sideways (m)."
+    )
+    close_tol: Annotated[Num, Field(gt=0, le=0.05)] = Field(
+        0.005, description="The fingers close only while the grasp frame is this close to the object, sideways (m)."
+    )
+    yaw_tol: Annotated[Num, Field(gt=0, le=45)] = Field(
+        8.0,
+        description="... and while the fingers are this well aligned with the object's faces, by the heading of its "
+        "predicted motion (degrees).",
+    )
+    predictor: Literal["local", "path"] = Field(
+        "local",
+        description="local: a short-memory polynomial fit of the last observations, which knows no path shape; "
+        "path: the predictor section's model. Either converges on the settings below.",
+    )
+    local_degree: Annotated[Int, Field(ge=1, le=3)] = Field(2, description="Polynomial degree of the local fit.")
+    local_memory_s: Annotated[Num, Field(gt=0, le=10)] = Field(
+        0.4, description="Memory of the local fit: λ = exp(−1 / (observer.rate_hz · local_memory_s)) (s)."
+    )
+    converge_std: Annotated[Num, Field(gt=0, le=0.1)] = Field(
+        0.01, description="The prediction has converged when its standard error over converge_horizon is below (m)."
+    )
+    converge_horizon: Annotated[Num, Field(gt=0, le=5)] = Field(
+        0.3, description="Convergence is judged this far ahead: about the approach's length (s)."
+    )
+
+
 class ControllerSpec(Section):
     type: Annotated[str, Strict()] = Field(
         "intercept",
         description="Which controller grasps: intercept (the paper's: wait at the predicted intercept and close "
-        "as the object arrives).",
+        "as the object arrives) or track (meet the object and grasp while moving with it).",
         json_schema_extra={"choices": "dgrasp.controllers:CONTROLLERS"},
     )
+    track: TrackSpec = TrackSpec()
 
     @field_validator("type")
     @classmethod
@@ -278,6 +358,11 @@ class ExperimentSpec(Section):
 
     @model_validator(mode="after")
     def _consistent(self) -> ExperimentSpec:
+        if self.observer.rate_hz > self.sim.rate_hz:
+            raise ValueError(
+                f"observer.rate_hz: {self.observer.rate_hz:g} Hz is above sim.rate_hz = {self.sim.rate_hz:g} Hz "
+                "(the object is observed at physics steps)"
+            )
         if self.gripper.max_opening <= self.object.size:
             raise ValueError(f"gripper.max_opening: must exceed object.size = {self.object.size} m")
         limits = {"x": self.scene.table_x, "y": self.scene.table_y}
