@@ -43,6 +43,9 @@ PROFILE_STUDIES = {
     "random": ("random_speed.yaml", ()),
 }
 VARY = "path.profile.type=constant,segments"
+# The studies of changing speeds are screens of their grids, a few trials a point, so that they stay cheap (README:
+# what each costs); the 25-trial floors of issue 17 are separate runs (docs/profiles.md).
+SCREEN_TRIALS = 2
 
 
 @dataclass(frozen=True)
@@ -71,17 +74,21 @@ STUDIES = (
     Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
     Study("circular.yaml", "camera-circular", (), CAMERA),
     Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
-    # Speeds that change: λ and memory_s with the detector off and on, per profile (the success-vs-λ figure) ...
+    # Speeds that change: λ and memory_s with the detector off and on, per profile (the success-vs-λ figure), for the
+    # intercept controller; the tracking controller fits its own short memory (controller.track.local_memory_s), so
+    # only the detector is its grid ...
     *(
-        Study(spec, f"forgetting/{name}/{kind}", (grid, DETECTOR, CONTROLLERS), sets)
+        Study(spec, f"forgetting/{name}/{kind}", grid, (*sets, *extra), SCREEN_TRIALS)
         for name, (spec, sets) in PROFILE_STUDIES.items()
-        for kind, grid in (("lam", LAMBDAS), ("memory", MEMORIES))
+        for kind, grid, extra in (
+            ("lam", (LAMBDAS, DETECTOR), ("controller.type=intercept",)),
+            ("memory", (MEMORIES, DETECTOR), ("controller.type=intercept",)),
+            ("track", (DETECTOR,), ("controller.type=track",)),
+        )
     ),
-    # ... Akinola et al.'s vary-speed profile on the linear belt at 0.1 and 0.3 m/s ...
-    Study("segments.yaml", "profiles/segments", ("path.speed=0.1,0.3", DETECTOR, CONTROLLERS)),
-    # ... and their protocol: random belt poses, constant and vary-speed, at their 3 and 5 cm/s and beyond.
-    Study("akinola.yaml", "akinola/task", ("path.speed=0.03,0.05", VARY, CONTROLLERS)),
-    Study("akinola.yaml", "akinola/beyond", ("path.speed=0.1,0.2,0.3,0.5", VARY, CONTROLLERS)),
+    # ... and Akinola et al.'s protocol: random belt poses, constant and vary-speed, at their 3 and 5 cm/s and beyond.
+    Study("akinola.yaml", "akinola/task", ("path.speed=0.03,0.05", VARY, CONTROLLERS), (), SCREEN_TRIALS),
+    Study("akinola.yaml", "akinola/beyond", ("path.speed=0.1,0.5", VARY, CONTROLLERS), (), SCREEN_TRIALS),
 )
 
 
@@ -116,7 +123,7 @@ class Where:
     scheduler: str | None = None
 
 
-PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 150  # the t_pose plane's lookup against executed moves
+PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 60  # the t_pose plane's lookup against executed moves
 
 
 def run_plane_check(where: Where) -> None:

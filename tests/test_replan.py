@@ -62,3 +62,17 @@ def test_a_belt_that_speeds_up_after_commitment_is_caught_by_a_replan():
         assert math.isnan(row.pose_distance)
     assert ok.plans > missed.plans
     assert ok.compute_charged_s > missed.compute_charged_s  # the re-plan's IK and pass were charged
+
+
+@pytest.mark.sim
+def test_the_tracking_controller_follows_the_same_step_and_detects_it():
+    """The same trial with the tracking controller: the belt (moving the object by contact only) steps from 0.1
+    to 0.3 m/s after it has chosen its meeting point; it re-aims as the prediction moves and grasps on the move,
+    its local fit restarted by the detector."""
+    from dgrasp.trial import run_trial
+
+    row = run_trial(load_spec(EXPERIMENTS / "profiles.yaml", ["predictor.detector=cusum", "controller.type=track"]), 0)
+    assert row.success, row.detail
+    assert row.t_converged < row.t_change < row.t_intercept  # committed before the change
+    assert 0 < row.t_change_detected - row.t_change < 0.1 and row.detections == 1
+    assert row.replans >= 1

@@ -13,23 +13,24 @@ from dgrasp.catalog import Source
 from dgrasp.spec import load_spec
 from tests.conftest import EXPERIMENTS
 
-NEW = [s for s in reproduce.STUDIES if s.out.startswith(("forgetting/", "profiles/", "akinola/"))]
+NEW = [s for s in reproduce.STUDIES if s.out.startswith(("forgetting/", "akinola/"))]
 
 
 @pytest.mark.parametrize("study", NEW, ids=[s.out for s in NEW])
-def test_every_setting_of_the_new_studies_validates(study):
+def test_every_setting_of_the_new_studies_validates_and_stays_a_cheap_screen(study):
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
     points = evaluate.grid_points(spec, study.grid)
-    assert len(points) >= 2
-    assert all("controller.type" in p.values for p in points)  # the track controller is one list away
+    assert len(points) >= 2 and study.trials == reproduce.SCREEN_TRIALS
+    assert len({p.spec.controller.type for p in points}) == (2 if study.out.startswith("akinola/") else 1)
 
 
-def test_the_forgetting_study_covers_every_profile_memory_and_detector():
-    grids = {s.out: s.grid for s in NEW if s.out.startswith("forgetting/")}
+def test_the_forgetting_study_covers_every_profile_memory_and_detector_for_both_controllers():
+    studies = {s.out: s for s in NEW if s.out.startswith("forgetting/")}
     for name in ("constant", "step-up", "step-down", "segments", "random"):
-        assert reproduce.LAMBDAS in grids[f"forgetting/{name}/lam"]
-        assert reproduce.MEMORIES in grids[f"forgetting/{name}/memory"]
-        assert all(reproduce.DETECTOR in grids[f"forgetting/{name}/{k}"] for k in ("lam", "memory"))
+        assert reproduce.LAMBDAS in studies[f"forgetting/{name}/lam"].grid
+        assert reproduce.MEMORIES in studies[f"forgetting/{name}/memory"].grid
+        assert all(reproduce.DETECTOR in studies[f"forgetting/{name}/{k}"].grid for k in ("lam", "memory", "track"))
+        assert "controller.type=track" in studies[f"forgetting/{name}/track"].sets
     down = load_spec(EXPERIMENTS / "profiles.yaml", reproduce.PROFILE_STUDIES["step-down"][1])
     assert (down.path.speed, down.path.profile.to, down.path.profile.at) == (0.3, 0.1, (0.3, 1.5))
 

@@ -18,6 +18,7 @@ PATHS = {
     "linear": ["path.type=linear", "path.speed=0.3"],
     "circular": ["path.type=circular", "path.speed=0.3"],
     "sinusoidal": ["path.type=sinusoidal", "path.speed=0.3"],
+    "sinusoidal, modulated": ["path.type=sinusoidal", "path.profile.type=modulated", "path.profile.amplitude=0.5"],
 }
 
 
@@ -56,6 +57,13 @@ SETTINGS = {
     "linear-fetch": ("paper.yaml", ["robot=fetch", "path.speed=0.2"]),  # the object rides off the table
     "camera-linear-panda": ("linear.yaml", ["path.speed=0.3", "observer.type=camera", "observer.noise_std=0"]),
     "track-linear-panda": ("linear.yaml", ["path.speed=0.5", "controller.type=track"]),  # the velocity layer too
+    # Profiles and poses drawn per trial: the reused world takes trial 1's draws, not those it was built with.
+    "random-profile-panda": ("random_speed.yaml", ["predictor.detector=cusum"]),
+    "posed-step-track-panda": (
+        "profiles.yaml",
+        ["controller.type=track", "path.pose.distance=[0.35,0.45]", "path.pose.angle=[-30,30]"]
+        + ["path.start_distance=0.5", "planner.tpose_grid=line"],
+    ),
 }
 
 

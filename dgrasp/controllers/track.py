@@ -21,6 +21,7 @@ from dgrasp.failures import Failure
 from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
 from dgrasp.motion import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
+from dgrasp.predict.change import make_detector
 from dgrasp.predict.setup import predictor_for
 from dgrasp.timing import gripper_close_time
 
@@ -50,6 +51,7 @@ def track_predictor(spec) -> PathPredictor:
         min_observations=max(p.min_observations, 3 * (d + 1)),
         horizon=tr.converge_horizon,
         converge_std=tr.converge_std,
+        detector=make_detector(spec),  # predictor.detector: a detected change restarts the local fit too
     )
 
 
@@ -136,6 +138,8 @@ class TrackController(Controller):
             "t_arrival_planned": float(self.t_meet),
             "replans": self.replans,
             "omega": float(omega) if omega is not None else math.nan,
+            "t_change_detected": detector.first if (detector := self.predictor.detector) is not None else math.nan,
+            "detections": len(self.predictor.detections),
         }
 
     # -- phases (True: step the world; False: the next phase runs now) ----------------------------------------
