@@ -61,8 +61,13 @@ SETTINGS = {
     "random-profile-panda": ("random_speed.yaml", ["predictor.detector=cusum"]),
     "posed-step-track-panda": (
         "profiles.yaml",
-        ["controller.type=track", "path.pose.distance=[0.35,0.45]", "path.pose.angle=[-30,30]"]
-        + ["path.start_distance=0.5", "planner.tpose_grid=line"],
+        [
+            "controller.type=track",
+            "path.pose.distance=[0.35,0.45]",
+            "path.pose.angle=[-30,30]",
+            "path.start_distance=0.5",
+            "planner.tpose_grid=line",
+        ],
     ),
 }
 
