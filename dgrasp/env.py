@@ -35,18 +35,28 @@ def trial_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]))
 
 
+def world_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
+    """The generator of what trial `trial`'s world leaves to chance (a belt's pose, a speed profile's changes): the
+    first child of the trial's SeedSequence([seed, trial]), so the trial's own draws (the start jitter, then the
+    observation noise) are the same whatever the world draws."""
+    return np.random.default_rng(np.random.SeedSequence([spec.seed, trial]).spawn(1)[0])
+
+
 @functools.lru_cache(maxsize=8)
-def _setting(key: str):
+def _setting(key: str, plane: bool):
     from dgrasp.sim.kinematics import ArmResources
     from dgrasp.sweep import tpose_table
+    from dgrasp.tpose_plane import tpose_plane
 
     spec = ExperimentSpec.model_validate_json(key)
-    return ArmResources(spec), tpose_table(spec)
+    return ArmResources(spec), tpose_plane(spec) if plane else tpose_table(spec)
 
 
 def setting_resources(spec: ExperimentSpec):
-    """This process's (ArmResources, t_pose table) for a setting: built once, shared by its trials."""
-    return _setting(sections_json(spec, "resources"))
+    """This process's (ArmResources, t_pose table or plane) for a setting: built once, shared by its trials."""
+    from dgrasp.tpose_plane import uses_plane
+
+    return _setting(sections_json(spec, "resources"), uses_plane(spec))
 
 
 # Sections that never shape a World (they shape the robot's thinking, the batch or the observer's processing); every
@@ -75,7 +85,7 @@ def world_key(spec: ExperimentSpec, visual: bool | None) -> str:
     return f"visual={bool(visual)} " + spec.model_dump_json(exclude=WORLD_FREE)
 
 
-def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None):
+def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None, path_rng=None):
     """A World for one trial: an idle one of this process with the same key, restarted (restoreState), or a new
     one. Either way the trial runs bit for bit as in a new World (tests/test_world_reuse.py)."""
     from dgrasp.sim.world import World
@@ -85,11 +95,11 @@ def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None
         worlds = _idle.get(key)
         world = worlds.pop() if worlds else None
     if world is not None:
-        world.restart(spec, start_offset)
+        world.restart(spec, start_offset, path_rng)
         STATS.restarted += 1
         return world
     STATS.built += 1
-    return World(spec, start_offset=start_offset, visual=visual)
+    return World(spec, start_offset=start_offset, visual=visual, path_rng=path_rng)
 
 
 def release_world(world, key: str) -> None:
@@ -137,10 +147,11 @@ class Env:
         spec = self.spec
         self.trial, self.rng = trial, trial_rng(spec, trial)
         self.start_offset = float(self.rng.uniform(-spec.evaluate.start_jitter, spec.evaluate.start_jitter))
+        path_rng = world_rng(spec, trial)
         if self.reuse:
-            self.world = acquire_world(spec, self.start_offset, self.visual)
+            self.world = acquire_world(spec, self.start_offset, self.visual, path_rng)
         else:
-            self.world = World(spec, start_offset=self.start_offset, visual=self.visual)
+            self.world = World(spec, start_offset=self.start_offset, visual=self.visual, path_rng=path_rng)
         self._reusable = self.reuse
         self.ledger = ComputeLedger(self.res.compute_model())
         self.robot = Kinematics(self.res, self.table, self.ledger, self.world.arm.q)

@@ -163,11 +163,17 @@ def check_tables(points: Sequence) -> list[Path]:
 
 
 def prepare_tables(points: Sequence, workers: int | None = None) -> None:
-    """Load (or build into the cache) every t_pose table of a batch, before its run folder exists."""
+    """Load (or build into the cache) every t_pose table of a batch, before its run folder exists: the line table,
+    or the t_pose plane of a belt at any pose (dgrasp.tpose_plane)."""
     from dgrasp.runner import rich_progress
     from dgrasp.sweep import cached_path, tpose_table
+    from dgrasp.tpose_plane import plane_key, tpose_plane, uses_plane
 
-    for spec in table_specs(points):
+    specs = [p.spec if hasattr(p, "spec") else p for p in points]
+    planes = {repr(sorted(plane_key(s).items())): s for s in specs if uses_plane(s)}
+    for spec in planes.values():
+        tpose_plane(spec, workers=workers)
+    for spec in table_specs([s for s in specs if not uses_plane(s)]):
         if spec.planner.tpose_table == "auto" and not cached_path(spec).is_file():
             with rich_progress(f"t_pose table for {spec.robot} (cached)", 0) as bar:
                 tpose_table(spec, workers=workers, progress=bar)

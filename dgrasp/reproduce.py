@@ -30,6 +30,22 @@ CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 # IK budget per candidate is raised to 2 s so that only the charged time, not the timeout, decides.
 COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
 COST_SETS = ("planner.ik_timeout=2",)
+LAMBDAS = "predictor.lam=1.0,0.995,0.98,0.95"
+MEMORIES = "predictor.memory_s=0.5,1,2"
+DETECTOR = "predictor.detector=off,cusum"
+# The profiles of the forgetting study: the spec and its --set options. The step's time is drawn per trial in
+# [0.3, 1.5] s (path.profile.at: [0.3, 1.5] in profiles.yaml).
+PROFILE_STUDIES = {
+    "constant": ("linear.yaml", ()),
+    "step-up": ("profiles.yaml", ()),
+    "step-down": ("profiles.yaml", ("path.speed=0.3", "path.profile.to=0.1")),
+    "segments": ("segments.yaml", ()),
+    "random": ("random_speed.yaml", ()),
+}
+VARY = "path.profile.type=constant,segments"
+# The studies of changing speeds are screens of their grids, a few trials a point, so that they stay cheap (README:
+# what each costs); the 25-trial floors of issue 17 are separate runs (docs/profiles.md).
+SCREEN_TRIALS = 2
 
 
 # The object study (issue 18): shapes beyond the cube at 0.2 m/s, and random_urdfs drawn by a fixed seed at a scale
@@ -96,6 +112,21 @@ STUDIES = (
     Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
     Study("circular.yaml", "camera-circular", (), CAMERA),
     Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
+    # Speeds that change: λ and memory_s with the detector off and on, per profile (the success-vs-λ figure), for the
+    # intercept controller; the tracking controller fits its own short memory (controller.track.local_memory_s), so
+    # only the detector is its grid ...
+    *(
+        Study(spec, f"forgetting/{name}/{kind}", grid, (*sets, *extra), SCREEN_TRIALS)
+        for name, (spec, sets) in PROFILE_STUDIES.items()
+        for kind, grid, extra in (
+            ("lam", (LAMBDAS, DETECTOR), ("controller.type=intercept",)),
+            ("memory", (MEMORIES, DETECTOR), ("controller.type=intercept",)),
+            ("track", (DETECTOR,), ("controller.type=track",)),
+        )
+    ),
+    # ... and Akinola et al.'s protocol: random belt poses, constant and vary-speed, at their 3 and 5 cm/s and beyond.
+    Study("akinola.yaml", "akinola/task", ("path.speed=0.03,0.05", VARY, CONTROLLERS), (), SCREEN_TRIALS),
+    Study("akinola.yaml", "akinola/beyond", ("path.speed=0.1,0.5", VARY, CONTROLLERS), (), SCREEN_TRIALS),
 )
 STUDIES += object_studies()
 
@@ -129,6 +160,24 @@ class Where:
     workers: int | None = None
     backend: str = "local"
     scheduler: str | None = None
+
+
+PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 60  # the t_pose plane's lookup against executed moves
+
+
+def run_plane_check(where: Where) -> None:
+    """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
+    from dgrasp import tpose_plane
+    from dgrasp.results import RunFolder
+
+    spec = load_spec(EXPERIMENTS / PLANE_SPEC)
+    out = where.results / "tpose-plane"
+    run = RunFolder(out, "tpose-plane", spec).start()
+    plane = tpose_plane.tpose_plane(spec, workers=where.workers)
+    frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=where.workers)
+    tpose_plane.write_check(frame, out)
+    run.finish("ok", samples=len(frame))
+    print(f"\ntpose-plane: {tpose_plane.lookup_summary(frame)}", flush=True)
 
 
 def run_sweep(out: str, sets: tuple[str, ...], where: Where) -> None:
@@ -235,6 +284,11 @@ def estimate(studies: Sequence[Study], workers: int) -> str:
     return "\n".join([head, *rows, f"| all | | | {total:.0f} | {total / workers:.0f} |"])
 
 
+def _picked(study: Study, wanted: str) -> bool:
+    """--only: a study's folder, or a folder above it ("forgetting/" or "forgetting")."""
+    return study.out == wanted or study.out.startswith(wanted.rstrip("/") + "/")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
@@ -245,7 +299,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--backend", choices=("local", "dask"), default="local", help="where trials run")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address (with --backend dask)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="the results folder (default: results)")
-    parser.add_argument("--only", default=None, help="run only these studies (their folders, comma-separated)")
+    parser.add_argument(
+        "--only", default=None, help="only these studies (folders, or folders above them; comma-separated)"
+    )
     args = parser.parse_args(argv)
     where = Where(args.out, args.workers, args.backend, args.scheduler)
     start = time.perf_counter()
@@ -253,10 +309,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.trials and not args.full:
         studies = tuple(dataclasses.replace(s, trials=args.trials) for s in studies)
     if args.only:
-        wanted = set(args.only.split(","))
-        if wanted - {s.out for s in studies}:
-            parser.error(f"--only: no study {', '.join(sorted(wanted - {s.out for s in studies}))}")
-        studies = tuple(s for s in studies if s.out in wanted)
+        wanted = args.only.split(",")
+        unknown = [w for w in wanted if not any(_picked(s, w) for s in studies)]
+        if unknown:
+            parser.error(f"--only: no study {', '.join(unknown)}")
+        studies = tuple(s for s in studies if any(_picked(s, w) for w in wanted))
     if args.estimate:
         print(estimate(studies, args.workers or runner.default_workers()))
         return 0
@@ -269,6 +326,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     for out, sets in () if args.full or args.only else SWEEPS:
         run_sweep(out, sets, where)
+    if not (args.full or args.only):
+        run_plane_check(where)
     for study in studies:
         run_study(study, where)
     if not (args.full or args.only):

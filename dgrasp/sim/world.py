@@ -19,6 +19,7 @@ from dgrasp.sim.carriers import box, make_carrier
 from dgrasp.sim.objects import OBJECTS, built_orientation, object_grasp, rest_pose
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
+from dgrasp.spec.paths import ROBOT_BASE_XY
 
 TABLE_THICKNESS = 0.05
 
@@ -49,11 +50,18 @@ class World:
     """
 
     def __init__(
-        self, spec: ExperimentSpec, start_offset: float = 0.0, with_object: bool = True, visual: bool | None = None
+        self,
+        spec: ExperimentSpec,
+        start_offset: float = 0.0,
+        with_object: bool = True,
+        visual: bool | None = None,
+        path_rng: np.random.Generator | None = None,
     ):
         """`visual`: load the robot's visual meshes, for pictures (default: no; the perception camera renders a copy
-        of the world drawn from cheaper geometry, `perception()`)."""
+        of the world drawn from cheaper geometry, `perception()`). `path_rng` draws what the path leaves to chance
+        (a belt pose, a profile's changes; dgrasp.paths.from_spec); without it ranges take their midpoints."""
         self.spec = spec
+        self.path_rng = path_rng
         self.with_object = with_object
         self.visual = bool(visual)
         self.dt = 1.0 / spec.sim.rate_hz
@@ -79,7 +87,7 @@ class World:
             mass=0.0,
             color=(0.75, 0.6, 0.45, 1),
         )
-        self.path = paths.from_spec(spec.path, offset=start_offset)
+        self.path = paths.from_spec(spec.path, start_offset, self.path_rng, ROBOT_BASE_XY[spec.robot])
         self.t = self.path.profile.start_time
         self.carrier = make_carrier(c, self.path, spec, self.dt)
         self.surface_z = spec.scene.belt_height
@@ -117,14 +125,17 @@ class World:
         position, quat = self._object_start()
         return OBJECTS[self.spec.object.shape].create(self.client, self.spec.object, position, quat)
 
-    def restart(self, spec: ExperimentSpec, start_offset: float = 0.0) -> None:
-        """Make this world what `World(spec, start_offset)` would build, for a spec that differs from the one it was
-        built with at most outside the sections that shape it (env.world_key): every body back in its built state
-        (restoreState), then the path, the carrier and the object at the new start."""
+    def restart(
+        self, spec: ExperimentSpec, start_offset: float = 0.0, path_rng: np.random.Generator | None = None
+    ) -> None:
+        """Make this world what `World(spec, start_offset, path_rng=path_rng)` would build, for a spec that differs
+        from the one it was built with at most outside the sections that shape it (env.world_key): every body back
+        in its built state (restoreState), then the path (its pose and profile drawn anew), the carrier and the
+        object at the new start."""
         self._drop_contacts()
         self.client.restoreState(self._built)
-        self.spec = spec
-        self.path = paths.from_spec(spec.path, offset=start_offset)
+        self.spec, self.path_rng = spec, path_rng
+        self.path = paths.from_spec(spec.path, start_offset, path_rng, ROBOT_BASE_XY[spec.robot])
         self.t = self.path.profile.start_time
         self.carrier.restart(self.path)
         self.arm.clear()
