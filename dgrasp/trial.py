@@ -38,33 +38,69 @@ def run_trial(
     """
     wall0 = time.perf_counter()
     with Env(spec, visual=True if watch is not None else None, reuse=reuse_world) as env:
-        step = env.reset(trial)
-        controller = controller or make_controller(spec)
-        recorder = Recorder(env, example)
-        controller.report = recorder.on_decision
-        try:
-            _run(env, controller, recorder, step, watch)
-        except Stop as stop:
-            recorder.fail(stop.reason, stop.detail)
-        except _world_error() as exc:
-            recorder.fail(*_world_failure(exc, controller))
-        t_end = env.world.t
-        if example:
-            _example_end(env, recorder, t_end)
-        return recorder.result(controller, t_end, time.perf_counter() - wall0)
+        run = TrialRun(env, trial, controller or make_controller(spec), example, watch)
+        while not run.advance():
+            pass
+        return run.result(time.perf_counter() - wall0)
 
 
-def _run(env: Env, controller: Controller, recorder: Recorder, first, watch) -> None:
-    command = controller.reset(env.robot, first)
-    while controller.outcome is None:
+class TrialRun:
+    """One trial as a stepper over an open Env: `advance()` takes one physics step (the controller observes and
+    acts, the recorder judges) and says whether the trial has finished. `run_trial` drives it to the end; the
+    Gymnasium environment (dgrasp.gym) drives it a control tick at a time."""
+
+    def __init__(self, env: Env, trial: int, controller: Controller, example: bool = False, watch=None):
+        self.env, self.controller, self.watch, self.example = env, controller, watch, example
+        first = env.reset(trial)
+        self.recorder = Recorder(env, example)
+        controller.report = self.recorder.on_decision
+        self.done = False
+        self.command = None
+        self.last_step = first  # the latest StepResult (what the robot may know)
+        self._guarded(lambda: setattr(self, "command", controller.reset(env.robot, first)))
+
+    def advance(self) -> bool:
+        """One physics step; True once the trial has finished (further calls do nothing)."""
+        if not self.done:
+            self._guarded(self._step)
+        return self.done
+
+    def _step(self) -> None:
+        controller = self.controller
         phase = controller.phase
-        step = env.step(command)
-        if watch is not None:
-            watch(env.world, controller.view())
+        step = self.last_step = self.env.step(self.command)
+        if self.watch is not None:
+            self.watch(self.env.world, controller.view())
         controller.observe(step)
-        recorder.after_step(step, phase)
-        command = controller.act(step)
-    recorder.judge(controller.outcome)
+        self.recorder.after_step(step, phase)
+        self.command = controller.act(step)
+
+    def _guarded(self, action) -> None:
+        """Run `action`; a Stop or a world error ends the trial with its failure, an outcome with the judgement."""
+        try:
+            action()
+            if self.controller.outcome is not None:
+                self.recorder.judge(self.controller.outcome)
+                self.done = True
+        except Stop as stop:
+            self.recorder.fail(stop.reason, stop.detail)
+            self.done = True
+        except _world_error() as exc:
+            self.recorder.fail(*_world_failure(exc, self.controller))
+            self.done = True
+
+    def conclude(self) -> bool:
+        """Judge an outcome given to the controller from outside (the Gymnasium environment's); True if done."""
+        if not self.done:
+            self._guarded(lambda: None)
+        return self.done
+
+    def result(self, wall: float) -> TrialResult:
+        """The trial's row (its end is now)."""
+        t_end = self.env.world.t
+        if self.example:
+            _example_end(self.env, self.recorder, t_end)
+        return self.recorder.result(self.controller, t_end, wall)
 
 
 def _world_error():
