@@ -219,10 +219,15 @@ class Env:
         arm = self.world.arm
         return {"q": arm.q(), "qd": arm.qd(), "opening": arm.finger_opening()}
 
-    def close(self) -> None:
-        """End the trial: its world goes back to the idle worlds for reuse (or is closed)."""
+    def grasp_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's own grasp frame now: position (m, table frame) and quaternion (x, y, z, w)."""
+        return self.world.arm.ee_pose()
+
+    def close(self, keep: bool = True) -> None:
+        """End the trial: its world goes back to the idle worlds for reuse (or, unreusable or with `keep` False,
+        is closed)."""
         if self.world is not None:
-            if self._reusable:
+            if self._reusable and keep:
                 release_world(self.world, world_key(self.spec, self.visual))
             else:
                 self.world.close()

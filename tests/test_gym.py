@@ -1,0 +1,142 @@
+"""The Gymnasium environment: gymnasium's own checker, seeds that reproduce episodes and `dgrasp evaluate`'s trials,
+a baseline that grasps through the action, truncation, bad input, and no physics client left open."""
+
+import gc
+import warnings
+
+import numpy as np
+import pybullet
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import dgrasp.gym  # noqa: E402  (registers the id)
+from dgrasp.gym.policies import TrackPolicy, run_episodes  # noqa: E402
+from dgrasp.metrics import WALL_CLOCK_COLUMNS  # noqa: E402
+from tests.conftest import EXPERIMENTS  # noqa: E402
+
+pytestmark = pytest.mark.sim
+SMOKE = EXPERIMENTS / "smoke.yaml"
+LINEAR = EXPERIMENTS / "linear.yaml"
+
+
+def make(**kwargs):
+    return gymnasium.make(dgrasp.gym.ENV_ID, **{"spec": SMOKE, **kwargs})
+
+
+def test_gymnasiums_env_checker_passes_without_warnings():
+    from gymnasium.utils.env_checker import check_env
+
+    env = make(render_mode="rgb_array", render_size=(64, 48))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    env.close()
+    assert [str(w.message) for w in caught] == []
+
+
+def test_a_scripted_episode_is_the_evaluations_trial():
+    """reset(seed=i) with the matching controller is trial i of `dgrasp evaluate`: the same row."""
+    from dgrasp.trial import run_trial
+
+    env = make(spec=LINEAR, controller="track", overrides={"path.speed": 0.3})
+    (info,) = run_episodes(env, TrackPolicy(env.unwrapped.experiment), [1])
+    expected = run_trial(env.unwrapped.experiment, 1).row()
+    env.close()
+    assert info["result"] == pytest.approx(
+        {k: v for k, v in expected.items() if k not in WALL_CLOCK_COLUMNS}, nan_ok=True
+    )
+
+
+def _episode(env, seed, steps=12):
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    for _ in range(steps):
+        obs, *_ = env.step(np.array([0.2, -0.1, 0.0, 0.1, -1.0], dtype=np.float32))
+        trace.append(obs)
+    return trace
+
+
+def test_the_same_seed_gives_the_same_episode_and_reset_runs_the_next_trial():
+    env = make()
+    first, again, other = _episode(env, 3), _episode(env, 3), _episode(env, 4)
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(first, again, strict=True) for k in a)
+    assert not np.array_equal(first[-1]["object_y"], other[-1]["object_y"])
+    env.reset(seed=3)
+    _, info = env.reset()
+    assert info["trial"] == 4
+    env.close()
+
+
+def test_the_tracking_policy_grasps_through_the_action_on_observations_alone():
+    env = gymnasium.make(dgrasp.gym.ENV_ID, spec=LINEAR, overrides={"path.speed": 0.3})
+    obs, _ = env.reset(seed=0)
+    policy, total, done = TrackPolicy(env.unwrapped.experiment), 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total, done = total + reward, terminated or truncated
+    env.close()
+    assert terminated and not truncated and total == 1.0
+    assert info["success"] and info["failure_reason"] == "" and info["result"]["grasp_time"] > 0
+
+
+def test_the_sim_time_budget_truncates():
+    env = make(overrides={"sim.max_sim_s": 0.3}, control_hz=10)
+    env.reset(seed=0)
+    done, steps = False, 0
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.zeros(5, dtype=np.float32))
+        done, steps = terminated or truncated, steps + 1
+    env.close()
+    assert (
+        truncated and not terminated and info["failure_reason"] == "timeout" and steps == 3
+    )  # the budget is passed at the end of the third tick (t = 0.3 s)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "action", "message"),
+    [
+        ({"overrides": {"path.sped": 0.3}}, None, "path.sped"),
+        ({"control_hz": 0}, None, "control_hz"),
+        ({"controller": "teleport"}, None, "controller"),
+        ({}, np.zeros(4), "shape"),
+        ({}, np.array([0.0, 0.0, np.nan, 0.0, 0.0]), "action[2] (vz)"),
+    ],
+)
+def test_bad_input_is_a_value_error_naming_the_key(kwargs, action, message):
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(").replace(")", r"\)")):
+        env = make(**kwargs).unwrapped  # unwrapped: the error itself, not the passive checker's
+        env.reset(seed=0)
+        try:
+            env.step(action)
+        finally:
+            env.close()
+
+
+def test_no_physics_client_is_left_open_by_close_or_by_garbage_collection():
+    env = make()
+    env.reset(seed=0)
+    client = env.unwrapped.env.world.client._client
+    env.close()
+    assert not pybullet.isConnected(physicsClientId=client)
+    env = make()
+    env.reset(seed=0)
+    client = env.unwrapped.env.world.client._client
+    del env
+    gc.collect()
+    assert not pybullet.isConnected(physicsClientId=client)
+
+
+def test_two_environments_run_in_an_async_vector_env():
+    single = make()
+    expected, _ = single.reset(seed=1)
+    single.close()
+    vec = gymnasium.vector.AsyncVectorEnv([make, make])
+    try:
+        obs, _ = vec.reset(seed=[0, 1])
+        assert np.array_equal(obs["joint_pos"][1], expected["joint_pos"])
+        for _ in range(3):
+            obs, _, terminated, _, _ = vec.step(np.zeros((2, 5), dtype=np.float32))
+        assert obs["grasp_pose"].shape == (2, 4) and not terminated.any()
+    finally:
+        vec.close()
