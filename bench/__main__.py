@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from bench import jobs
+from bench.bench_gym import bench_gym
 from dgrasp import runner
 from dgrasp.evaluate import _trial_job
 from dgrasp.spec import ExperimentSpec, load_spec
@@ -227,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
     parser.add_argument("--profile", nargs="?", const="ground_truth", choices=("ground_truth", "camera"))
     parser.add_argument("--quick", action="store_true", help="fewer trials (RSS over 200 trials per worker)")
+    parser.add_argument("--gym", action="store_true", help="only the Gymnasium environment's rows")
     parser.add_argument("--rss-trials", type=int, default=None, help="trials per worker for the RSS rows")
     args = parser.parse_args(argv)
     if args.profile:
@@ -240,7 +242,10 @@ def main(argv: list[str] | None = None) -> int:
         bench_ik,
         lambda: bench_workers(30 if quick else 80),
         lambda: bench_rss(args.rss_trials or (200 if quick else 2000)),
+        lambda: bench_gym(3, 2 if quick else 4),
     ]
+    if args.gym:
+        parts = parts[-1:]
     rows = []
     for part in parts:
         rows += part()
