@@ -57,15 +57,17 @@ def _episode(env, seed, steps=12):
     return trace
 
 
-def test_the_same_seed_gives_the_same_episode_and_reset_runs_the_next_trial():
+def test_the_same_seed_gives_the_same_episode_and_unseeded_resets_follow_it():
     env = make()
     first, again, other = _episode(env, 3), _episode(env, 3), _episode(env, 4)
     assert all(np.array_equal(a[k], b[k]) for a, b in zip(first, again, strict=True) for k in a)
     assert not np.array_equal(first[-1]["object_y"], other[-1]["object_y"])
-    env.reset(seed=3)
-    _, info = env.reset()
-    assert info["trial"] == 4
+    trials = []
+    for _ in range(2):
+        env.reset(seed=3)
+        trials.append([env.reset()[1]["trial"], env.reset()[1]["trial"]])
     env.close()
+    assert trials[0] == trials[1] and len({3, *trials[0]}) == 3
 
 
 def test_the_tracking_policy_grasps_through_the_action_on_observations_alone():

@@ -3,9 +3,9 @@
 An episode is a `dgrasp.trial.TrialRun` over a `dgrasp.env.Env`, driven one control tick (1/control_hz of sim time)
 at a time: the same world, observer, compute charging and recorder as `dgrasp evaluate`, so the episode's
 `info["result"]` is a trials.csv row. Seeds: `reset(seed=s)` runs trial s of the spec (its generator is
-SeedSequence([spec.seed, s]), as in `dgrasp evaluate`); `reset()` runs the next trial. With `controller=None` the
-actions drive the arm; with `controller="track"` (or "intercept") that scripted controller drives it and the
-actions are ignored: its episodes are the evaluation's trials, bit for bit.
+SeedSequence([spec.seed, s]), as in `dgrasp evaluate`); `reset()` draws a trial from np_random. With
+`controller=None` the actions drive the arm; with `controller="track"` (or "intercept") that scripted controller
+drives it and the actions are ignored: its episodes are the evaluation's trials, bit for bit.
 """
 
 from __future__ import annotations
@@ -112,12 +112,9 @@ class DynamicGraspEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        if seed is not None:
-            self.trial = int(seed)
-        elif self.trial < 0:
-            self.trial = int(self.np_random.integers(2**31))
-        else:
-            self.trial += 1
+        # seed s: trial s; no seed: a trial drawn from np_random (deterministic after a seeded reset, and
+        # different in each environment of a vector env, which gymnasium seeds s, s + 1, ...)
+        self.trial = int(seed) if seed is not None else int(self.np_random.integers(2**31))
         self._wall0 = time.perf_counter()
         controller = make_controller(self.experiment) if self.scripted else ActionController(self.experiment)
         self.run = TrialRun(self.env, self.trial, controller)
