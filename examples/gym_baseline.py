@@ -46,6 +46,10 @@ def main() -> None:
     print(f"{args.policy} on {args.spec} at {args.speed:g} m/s: {successes}/{len(episodes)} successes")
     print(f"mean episode length {steps / len(episodes):.1f} steps ({steps / len(episodes) / args.control_hz:.2f} s)")
     print(f"outcomes {dict(reasons)}; {steps / wall:.0f} env steps/s over {wall:.1f} s")
+    if args.policy != "random":
+        for e in episodes:
+            if not e["success"]:
+                print(f"  seed {e['trial']}: {e['failure_reason']}: {e['result']['detail']}")
 
 
 if __name__ == "__main__":

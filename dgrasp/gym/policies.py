@@ -1,9 +1,11 @@
 """Baseline policies on the Gymnasium API: functions of the observation alone (no simulator state).
 
 `TrackPolicy` is the tracking controller's idea (dgrasp.controllers.track) through the environment's action: fit the
-last observed positions with a line (velocity and position now), steer the grasp frame at the object's velocity
+observed positions (position and velocity a tick ahead), steer the grasp frame at the object's velocity
 plus a gain times the remaining error, descend once above it, close at grasp height, lift while braking to rest.
-It knows the task (the spec: grasp height, gripper timing), never the world. `RandomPolicy` samples the action Box.
+It remembers the observations of the last `memory_s` (a quadratic fit: the velocity and the heading's rate are fed
+forward). It knows the task (the spec: grasp height, gripper timing), never the world. `RandomPolicy` samples the
+action Box.
 """
 
 from __future__ import annotations
@@ -18,6 +20,9 @@ from dgrasp.motion import grasp_height
 from dgrasp.timing import gripper_close_time
 
 SETTLE = 0.1  # s after the fingers reach the object's width before the lift
+WRIST_RANGE = 2.5  # rad: the grasp yaw is chosen to keep the last joint within this of zero
+DESCENT_TURN = 0.4  # rad: the descent starts only with this much of the wrist's range left
+SAME_SAMPLE = 2e-3  # s: observations whose sample times (from float32 ages) differ less are one
 
 
 class RandomPolicy:
@@ -37,9 +42,9 @@ class RandomPolicy:
 class TrackPolicy:
     """Observation → action for `DynamicGraspEnv` (see the module docstring); `reset()` at every episode."""
 
-    def __init__(self, spec, control_hz: float = 30.0, gain: float = 8.0, approach: float = 0.05):
+    def __init__(self, spec, control_hz: float = 30.0, gain: float = 8.0, approach: float = 0.05, memory_s=0.3):
         self.dt = 1.0 / control_hz
-        self.gain, self.approach_height = gain, approach
+        self.gain, self.approach_height, self.memory_s = gain, approach, memory_s
         self.z_grasp = grasp_height(spec)
         self.close_s = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
         self.lift_z = self.z_grasp + spec.arm.lift_height
@@ -49,38 +54,70 @@ class TrackPolicy:
     def reset(self) -> None:
         self.stage, self.streak, self.t_stage = "approach", 0, 0.0
         self.v_carry = np.zeros(2)
+        self.wrist = 0.0
+        self.seen: dict[float, tuple[float, float]] = {}  # sample time (s since the first) -> (x, y)
 
-    def _fit(self, obs: dict):
-        """(position now + one tick, velocity) of the object from a least-squares line through the valid
-        observations, or None with fewer than 4."""
-        valid = obs["object_valid"] > 0.5
-        if valid.sum() < 4:
+    def _remember(self, obs: dict, t: float) -> None:
+        """Keep every observation of the last `memory_s` (the observation holds only the latest few)."""
+        columns = (obs["object_x"], obs["object_y"], obs["object_age"], obs["object_valid"])
+        for x, y, age, valid in zip(*columns, strict=True):
+            ts = t - float(age)
+            if valid > 0.5 and all(abs(ts - seen) > SAME_SAMPLE for seen in self.seen):
+                self.seen[ts] = (float(x), float(y))
+        self.seen = {ts: xy for ts, xy in self.seen.items() if ts >= t - self.memory_s}
+
+    def _fit(self, obs: dict, t: float):
+        """(position, velocity, heading rate) of the object one tick ahead, from a least-squares quadratic through
+        the remembered observations (a line while they span under half the memory), or None with fewer than 4."""
+        self._remember(obs, t)
+        if len(self.seen) < 4:
             return None
-        ages = obs["object_age"][valid].astype(float)
-        xy = np.stack([obs["object_x"][valid], obs["object_y"][valid]], axis=1).astype(float)
-        A = np.stack([np.ones_like(ages), -ages], axis=1)  # position(age) = p_now − v·age
+        ts = np.array(list(self.seen)) - t - self.dt  # time relative to one tick ahead (s)
+        xy = np.array(list(self.seen.values()))
+        degree = 2 if ts.max() - ts.min() >= self.memory_s / 2 and len(ts) >= 8 else 1
+        A = np.vander(ts, degree + 1, increasing=True)
         coef, *_ = np.linalg.lstsq(A, xy, rcond=None)
-        return coef[0] + coef[1] * self.dt, coef[1]
+        v = coef[1]
+        acc = 2 * coef[2] if degree == 2 else np.zeros(2)
+        speed2 = float(v @ v)
+        heading_rate = float(v[0] * acc[1] - v[1] * acc[0]) / speed2 if speed2 > 1e-6 else 0.0
+        return coef[0], v, heading_rate
 
     def __call__(self, obs: dict) -> np.ndarray:
         t = float(obs["time_since_first"][0])
         pose = obs["grasp_pose"].astype(float)
-        fit = self._fit(obs) if self.stage in ("approach", "descend") else None
-        if self.stage in ("approach", "descend") and fit is None:
+        tracking = self.stage in ("approach", "descend")
+        fit = self._fit(obs, t) if tracking else None
+        if tracking and fit is None:
             return np.array([0.0, 0.0, 0.0, 0.0, -1.0], dtype=np.float32)
+        heading_rate = 0.0
         if fit is not None:
-            target_xy, v = fit
+            target_xy, v, heading_rate = fit
             self.v_carry = v
         else:
             target_xy, v = pose[:2], self._carried(t)
+        self.wrist = float(obs["joint_pos"][-1])
         z_goal, vz = self._height(t, pose, target_xy)
         linear = np.array([*(v + self.gain * (target_xy - pose[:2])), vz + self.gain * (z_goal - pose[2])])
-        heading = math.atan2(v[1], v[0]) if np.linalg.norm(v) > 1e-3 else pose[3]
-        yaw_error = nearest_equivalent(heading, pose[3]) - pose[3] if self.stage != "lift" else 0.0
+        yaw_rate = 0.0
+        if tracking and np.linalg.norm(v) > 1e-3:
+            heading = math.atan2(v[1], v[0])
+            if self.stage == "approach":
+                target = self._yaw(heading, pose[3], float(obs["joint_pos"][-1]))
+            else:  # no quarter-turn swap once descending
+                target = nearest_equivalent(heading, pose[3])
+            yaw_rate = heading_rate + self.gain * (target - pose[3])
         close = self.stage in ("close", "lift")
-        return np.array(
-            [*(linear / LINEAR_MAX), self.gain * yaw_error / YAW_RATE_MAX, 1.0 if close else -1.0], dtype=np.float32
-        ).clip(-1, 1)
+        action = [*(linear / LINEAR_MAX), yaw_rate / YAW_RATE_MAX, 1.0 if close else -1.0]
+        return np.array(action, dtype=np.float32).clip(-1, 1)
+
+    @staticmethod
+    def _yaw(heading: float, yaw: float, wrist: float) -> float:
+        """The grasp yaw: the heading's quarter-turn equivalent nearest the hand's yaw that keeps the last joint (which
+        turns the hand about the vertical, against the yaw) within WRIST_RANGE."""
+        options = [nearest_equivalent(heading, yaw) + k * math.pi / 2 for k in (0, -1, 1, -2, 2)]
+        inside = [y for y in options if abs(wrist - (y - yaw)) <= WRIST_RANGE]
+        return min(inside or options, key=lambda y: abs(y - yaw))
 
     def _carried(self, t: float) -> np.ndarray:
         """After the close: the object's last velocity, braking to rest at `brake` m/s² once the lift starts."""
@@ -96,7 +133,8 @@ class TrackPolicy:
         """The stage machine on the height: (z goal, feed-forward vz)."""
         error = float(np.linalg.norm(target_xy - pose[:2]))
         if self.stage == "approach":
-            self.streak = self.streak + 1 if error < 0.006 else 0
+            room = abs(self.wrist) <= WRIST_RANGE - DESCENT_TURN  # the wrist can follow the object down
+            self.streak = self.streak + 1 if error < 0.006 and room else 0
             if self.streak >= 3:
                 self.stage, self.t_stage = "descend", t
             return self.z_grasp + self.approach_height, 0.0
