@@ -26,8 +26,11 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=25)
     parser.add_argument("--policy", choices=["track", "random", "scripted"], default="track")
     parser.add_argument("--control-hz", type=float, default=30.0)
+    parser.add_argument("--max-sim-s", type=float, default=None, help="the episode's sim-time budget (sim.max_sim_s)")
     args = parser.parse_args()
     overrides = {"path.speed": args.speed, "controller.type": "track"}
+    if args.max_sim_s is not None:
+        overrides["sim.max_sim_s"] = args.max_sim_s
     scripted = "track" if args.policy == "scripted" else None
     env = gymnasium.make(
         dgrasp.gym.ENV_ID, spec=args.spec, overrides=overrides, control_hz=args.control_hz, controller=scripted
