@@ -21,6 +21,7 @@ from dgrasp.timing import gripper_close_time
 
 SETTLE = 0.1  # s after the fingers reach the object's width before the lift
 WRIST_RANGE = 2.5  # rad: the grasp yaw is chosen to keep the last joint within this of zero
+ON_TOL = 0.008  # m: the descent starts after three ticks this close to the object, sideways
 DESCENT_TURN = 0.4  # rad: the descent starts only with this much of the wrist's range left
 SAME_SAMPLE = 2e-3  # s: observations whose sample times (from float32 ages) differ less are one
 
@@ -86,7 +87,7 @@ class TrackPolicy:
     def __call__(self, obs: dict) -> np.ndarray:
         t = float(obs["time_since_first"][0])
         pose = obs["grasp_pose"].astype(float)
-        tracking = self.stage in ("approach", "descend")
+        tracking = self.stage in ("approach", "descend", "close")  # the fit is followed until the lift
         fit = self._fit(obs, t) if tracking else None
         if tracking and fit is None:
             return np.array([0.0, 0.0, 0.0, 0.0, -1.0], dtype=np.float32)
@@ -106,7 +107,7 @@ class TrackPolicy:
                 target = self._yaw(heading, pose[3], float(obs["joint_pos"][-1]))
             else:  # no quarter-turn swap once descending
                 target = nearest_equivalent(heading, pose[3])
-            yaw_rate = heading_rate + self.gain * (target - pose[3])
+            yaw_rate = heading_rate + self.gain * (target - pose[3]) if self.stage != "close" else heading_rate
         close = self.stage in ("close", "lift")
         action = [*(linear / LINEAR_MAX), yaw_rate / YAW_RATE_MAX, 1.0 if close else -1.0]
         return np.array(action, dtype=np.float32).clip(-1, 1)
@@ -134,7 +135,7 @@ class TrackPolicy:
         error = float(np.linalg.norm(target_xy - pose[:2]))
         if self.stage == "approach":
             room = abs(self.wrist) <= WRIST_RANGE - DESCENT_TURN  # the wrist can follow the object down
-            self.streak = self.streak + 1 if error < 0.006 and room else 0
+            self.streak = self.streak + 1 if error < ON_TOL and room else 0
             if self.streak >= 3:
                 self.stage, self.t_stage = "descend", t
             return self.z_grasp + self.approach_height, 0.0
@@ -142,7 +143,8 @@ class TrackPolicy:
             z = max(self.z_grasp, self.z_grasp + self.approach_height - self.descend_speed * (t - self.t_stage))
             if pose[2] < self.z_grasp + 0.004 and error < 0.008:
                 self.stage, self.t_stage = "close", t
-            return z, -self.descend_speed if z > self.z_grasp else 0.0
+            near = z - self.z_grasp < self.descend_speed * self.dt  # no feed-forward into the last tick: no overshoot
+            return z, 0.0 if near else -self.descend_speed
         if self.stage == "close":
             if t - self.t_stage >= self.close_s + SETTLE:
                 self.stage, self.t_stage = "lift", t
