@@ -84,6 +84,8 @@ def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None
     with _lock:
         worlds = _idle.get(key)
         world = worlds.pop() if worlds else None
+        if worlds is not None and not worlds:
+            del _idle[key]  # no empty lists: eviction takes from the oldest key that holds a world
     if world is not None:
         world.restart(spec, start_offset)
         STATS.restarted += 1
@@ -100,7 +102,8 @@ def release_world(world, key: str) -> None:
         _idle.move_to_end(key)
         while sum(len(w) for w in _idle.values()) > MAX_IDLE_WORLDS:
             oldest = next(iter(_idle))
-            evicted.append(_idle[oldest].pop(0))
+            if _idle[oldest]:
+                evicted.append(_idle[oldest].pop(0))
             if not _idle[oldest]:
                 del _idle[oldest]
     for old in evicted:
