@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
+from dgrasp.spec.objects import ObjectSpec
 from dgrasp.spec.paths import LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.types import Int, Num, Pair, Section
 
@@ -61,13 +62,6 @@ class ArmSpec(Section):
     torso_height: Annotated[Num, Field(ge=0, le=0.38615)] = Field(
         0.0, description="Fixed torso lift of the Fetch (m); ignored by the Panda."
     )
-
-
-class ObjectSpec(Section):
-    shape: Literal["cube"] = Field("cube", description="Object shape.")
-    size: Annotated[Num, Field(gt=0.01, le=0.1)] = Field(0.05, description="Cube edge length (m).")
-    mass: Annotated[Num, Field(gt=0, le=5)] = Field(0.1, description="Object mass (kg).")
-    friction: Annotated[Num, Field(gt=0, le=2)] = Field(0.8, description="Lateral friction coefficient.")
 
 
 class ObserverSpec(Section):
@@ -315,10 +309,10 @@ class ExperimentSpec(Section):
                 f"observer.rate_hz: {self.observer.rate_hz:g} Hz is above sim.rate_hz = {self.sim.rate_hz:g} Hz "
                 "(the object is observed at physics steps)"
             )
-        if self.gripper.max_opening <= self.object.size:
+        if self.object.shape == "cube" and self.gripper.max_opening <= self.object.size:
             raise ValueError(f"gripper.max_opening: must exceed object.size = {self.object.size} m")
         limits = {"x": self.scene.table_x, "y": self.scene.table_y}
-        for key, axis, (a, b) in path_extent(self.path, self.object.size):
+        for key, axis, (a, b) in path_extent(self.path, self.object.footprint):
             lo, hi = limits[axis]
             if a < lo or b > hi:
                 raise ValueError(
