@@ -94,6 +94,8 @@ def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None
     with _lock:
         worlds = _idle.get(key)
         world = worlds.pop() if worlds else None
+        if worlds is not None and not worlds:
+            del _idle[key]  # no empty lists: eviction takes from the oldest key that holds a world
     if world is not None:
         world.restart(spec, start_offset, path_rng)
         STATS.restarted += 1
@@ -110,7 +112,8 @@ def release_world(world, key: str) -> None:
         _idle.move_to_end(key)
         while sum(len(w) for w in _idle.values()) > MAX_IDLE_WORLDS:
             oldest = next(iter(_idle))
-            evicted.append(_idle[oldest].pop(0))
+            if _idle[oldest]:
+                evicted.append(_idle[oldest].pop(0))
             if not _idle[oldest]:
                 del _idle[oldest]
     for old in evicted:
@@ -231,10 +234,15 @@ class Env:
         arm = self.world.arm
         return {"q": arm.q(), "qd": arm.qd(), "opening": arm.finger_opening()}
 
-    def close(self) -> None:
-        """End the trial: its world goes back to the idle worlds for reuse (or is closed)."""
+    def grasp_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot's own grasp frame now: position (m, table frame) and quaternion (x, y, z, w)."""
+        return self.world.arm.ee_pose()
+
+    def close(self, keep: bool = True) -> None:
+        """End the trial: its world goes back to the idle worlds for reuse (or, unreusable or with `keep` False,
+        is closed)."""
         if self.world is not None:
-            if self._reusable:
+            if self._reusable and keep:
                 release_world(self.world, world_key(self.spec, self.visual))
             else:
                 self.world.close()
