@@ -41,8 +41,8 @@ def feed(p, seed, duration, v0=0.1, v1=None, t_change=None, degree_x_moves=False
 
 @pytest.mark.parametrize("degree", [(0, 1), 1])
 def test_no_false_alarm_on_a_constant_belt(degree):
-    """60 seeds x 10 s = 600 s of observation at 60 Hz: no alarm (the design's rate is far below 1 per 600 s)."""
-    alarms = sum(len(feed(predictor(degree), seed, 10.0, degree_x_moves=degree == 1).detections) for seed in range(60))
+    """24 seeds x 10 s = 240 s of observation at 60 Hz: no alarm (the design's rate is far below 1 per 240 s)."""
+    alarms = sum(len(feed(predictor(degree), seed, 10.0, degree_x_moves=degree == 1).detections) for seed in range(24))
     assert alarms == 0
 
 

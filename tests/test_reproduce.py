@@ -33,7 +33,7 @@ def test_every_headline_setting_comes_within_reach():
 
 @pytest.mark.sim
 def test_reproduce_full_runs_its_studies_and_writes_the_readme(tmp_path):
-    only = "full/linear-0.5,full/circular-0.3"
+    only = "full/linear-0.5,full/paper"  # the cheapest two: the circle estimates ω at every few observations
     assert reproduce.main(["--full", "--trials", "1", "--only", only, "--workers", "1", "--out", str(tmp_path)]) == 0
     for out in only.split(","):
         summary = pd.read_csv(tmp_path / out / "summary.csv")
