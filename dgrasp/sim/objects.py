@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import math
 import xml.etree.ElementTree as ET
+from abc import ABC, abstractmethod
 from pathlib import Path
 
 import numpy as np
@@ -27,22 +28,22 @@ SETTLE_DROP = 0.002  # m above the floor a mesh object is released from
 COLOR = (0.85, 0.15, 0.1, 1)
 
 
-class ObjectModel:
+class ObjectModel(ABC):
     """One shape. `vertices(obj)`: its collision shape's vertices in the body frame (m); `create(client, obj,
     position, quat)`: the body, with the spec's mass and friction."""
 
     symmetric = False  # four-fold footprint: any quarter turn grasps it
     settles = False  # may come to rest in another orientation than it is created in
 
-    def vertices(self, obj) -> np.ndarray:
-        raise NotImplementedError
+    @abstractmethod
+    def vertices(self, obj) -> np.ndarray: ...
 
     def parts(self, obj) -> list[np.ndarray]:
         """The convex pieces of the collision shape (body frame, m): one for a primitive."""
         return [self.vertices(obj)]
 
-    def create(self, client, obj, position, quat) -> int:
-        raise NotImplementedError
+    @abstractmethod
+    def create(self, client, obj, position, quat) -> int: ...
 
 
 class Box(ObjectModel):

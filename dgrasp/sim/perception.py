@@ -81,10 +81,10 @@ class PerceptionScene:
     def _copy_body(self, source, body: int) -> int:
         """A visual-only copy of a single-link body (boxes, cylinders, spheres, meshes)."""
         if source.getNumJoints(body):
-            raise NotImplementedError(f"perception copy: body {body} has links; only the arm may")
+            raise ValueError(f"perception copy: body {body} has links; only the arm may")
         shapes = [s for s in source.getVisualShapeData(body) if s[1] == -1]
         if len(shapes) != 1:
-            raise NotImplementedError(f"perception copy: body {body} has {len(shapes)} visual shapes, expected 1")
+            raise ValueError(f"perception copy: body {body} has {len(shapes)} visual shapes, expected 1")
         _, _, kind, dims, mesh, frame_pos, frame_orn, rgba = shapes[0]
         args = {"rgbaColor": rgba, "visualFramePosition": frame_pos, "visualFrameOrientation": frame_orn}
         if kind == pb.GEOM_BOX:
@@ -96,7 +96,7 @@ class PerceptionScene:
         elif kind == pb.GEOM_MESH:
             args["fileName"], args["meshScale"] = mesh.decode(), dims
         else:
-            raise NotImplementedError(f"perception copy: body {body} has visual geometry type {kind}")
+            raise ValueError(f"perception copy: body {body} has visual geometry type {kind}")
         pos, orn = source.getBasePositionAndOrientation(body)
         return self.client.createMultiBody(0.0, -1, self.client.createVisualShape(kind, **args), pos, orn)
 
