@@ -28,15 +28,17 @@ def test_the_camera_linear_label_names_every_key_that_differs(committed):
 
 def test_labels_name_the_run_without_repeating_it(committed):
     summary = catalog.combine(committed, "summary")
-    labels = dict(zip(summary["source"] + "|" + summary["speed"].astype(str), summary["setting"], strict=False))
-    assert labels["circular|0.1"] == "circular 0.1 m/s"
-    assert labels["paper|0.1"] == "paper (linear) 0.1 m/s"
-    assert labels["fetch-paper|0.1"] == "fetch-paper (linear) 0.1 m/s, robot=fetch"
+    labels = summary.groupby(summary["source"] + "|" + summary["speed"].astype(str))["setting"].apply(set)
+    both = ("intercept", "track")
+    assert labels["circular|0.1"] == {f"circular 0.1 m/s, controller.type={c}" for c in both}
+    assert labels["paper|0.1"] == {f"paper (linear) 0.1 m/s, controller.type={c}" for c in both}
+    assert labels["fetch-paper|0.1"] == {f"fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in both}
     assert set(summary.loc[summary["source"] == "ablations/lambda", "setting"]) == {
         f"ablations/lambda (linear) 0.3 m/s, predictor.lam={lam}" for lam in ("0.9", "0.98", "1")
     }
     families = set(summary["family"])
-    assert "circular" in families and not [f for f in families if "circular: circular" in f]
+    assert {f"circular, controller.type={c}" for c in both} <= families
+    assert not [f for f in families if "circular: circular" in f]
 
 
 def test_labels_fall_back_to_the_grid_without_argv(tmp_path):

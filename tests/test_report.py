@@ -1,4 +1,5 @@
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -15,7 +16,13 @@ from tests.conftest import ROOT
 FIXTURES = Path(__file__).parent / "fixtures" / "plots"
 COMPUTE_COST = Path(__file__).parent / "fixtures" / "compute-cost"
 RESULTS = ROOT / "results"
+CONTROLLERS = ("intercept", "track")
 CAMERA_LINEAR_03 = "camera-linear 0.3 m/s, observer.type=camera, observer.noise_std=0, observer.rate_hz=30"
+
+
+def _committed_trials(folder: str) -> int:
+    """Trials per setting of a committed run folder."""
+    return int(pd.read_csv(RESULTS / folder / "summary.csv")["trials"].iloc[0])
 
 
 @pytest.fixture(scope="module")
@@ -147,20 +154,25 @@ def test_the_paper_geometry_is_read_from_the_spec_not_the_folder_name(tmp_path, 
     shutil.copytree(RESULTS / "linear", tmp_path / "paper")
     sources = catalog.find_sources([tmp_path])
     compared = {c.setting for c in report.comparisons(sources)}
-    assert compared == {"linear 0.1 m/s"}  # the folder named linear holds the paper's spec
+    # the folder named linear holds the paper's spec, one setting per controller
+    assert compared == {f"linear 0.1 m/s, controller.type={c}" for c in CONTROLLERS}
     names = {c.setting.split(" ")[0] for c in report.comparisons(committed) if c.quantity == "success"}
-    assert names == {"paper", "fetch-paper"}
+    assert names == {"paper", "fetch-paper", "compute-cost/paper"}
 
 
 def test_committed_paper_comparison_is_like_for_like(committed):
     rows = report.comparisons(committed)
+    costs = ("0.0005", "0.002", "0.01", "0.094")
     assert {c.setting for c in rows} == {
         "tpose",
         "tpose-fetch",
-        "paper (linear) 0.1 m/s",
-        "fetch-paper (linear) 0.1 m/s, robot=fetch",
+        *(f"paper (linear) 0.1 m/s, controller.type={c}" for c in CONTROLLERS),
+        *(f"fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in CONTROLLERS),
+        # the compute-cost study's 0.3 m/s rows have no paper value to compare with
+        *(f"compute-cost/paper (linear) 0.1 m/s, planner.ik_call_s={c}, planner.ik_timeout=2" for c in costs),
     }
-    assert all(c.verdict in ("ahead", "comparable", "behind") for c in rows)
+    assert all(c.verdict in ("ahead", "comparable", "behind") for c in rows if c.quantity == "success")
+    assert all(c.verdict in ("ahead", "comparable", "behind", "no data") for c in rows)  # no data: no grasp to time
 
 
 def test_a_sweep_off_the_paper_sweep_geometry_gets_no_verdict(tmp_path):
@@ -177,7 +189,8 @@ def test_a_sweep_off_the_paper_sweep_geometry_gets_no_verdict(tmp_path):
 
 def test_the_camera_linear_row_names_every_key_that_differs():
     readme = (RESULTS / "README.md").read_text()
-    assert f"| camera-linear | {CAMERA_LINEAR_03} | 25 | 25/25 = 1.00 [0.87, 1.00] |" in readme
+    n = _committed_trials("camera-linear")
+    assert re.search(rf"\| camera-linear \| {re.escape(CAMERA_LINEAR_03)} \| {n} \| \d+/{n} = ", readme)
     own = section(readme, "## dgrasp's own settings")
     assert CAMERA_LINEAR_03 in own and CAMERA_LINEAR_03 not in section(readme, "## dgrasp beside the paper")
 
@@ -187,14 +200,18 @@ def test_the_runs_table_says_when_run_json_records_no_command(tmp_path):
     (tmp_path / "camera-linear" / "run.json").unlink()
     text = report.readme_text(catalog.find_sources([tmp_path / "camera-linear"]), tmp_path, tmp_path)
     assert "| camera-linear | — | not recorded | panda | not recorded | not recorded | dgrasp's own |" in text
-    assert "| camera-linear | camera-linear 0.3 m/s | 25 |" in text  # the grid key alone
+    n = _committed_trials("camera-linear")
+    assert f"| camera-linear | camera-linear 0.3 m/s | {n} |" in text  # the grid key alone
 
 
 # -- trial counts ---------------------------------------------------------------------------------------------
 
 
 def test_the_summary_says_when_25_trials_cannot_tell_96_from_100(committed):
-    note = power_note(catalog.combine(committed, "summary"))
+    summary = catalog.combine(committed, "summary")
+    summary = summary.drop(columns=["success_low95", "success_high95"])
+    summary["trials"] = summary["successes"] = 25  # every committed setting as if it went 25/25
+    note = power_note(summary)
     assert "dgrasp's 25/25 has [0.87, 1.00], which contains the paper's 0.96" in note
     assert "25 trials cannot tell 96 % from 100 %" in note
     assert "only from 93 trials on" in note and "24/25 has the Wilson 95 % interval [0.80, 0.99]" in note
@@ -225,8 +242,9 @@ def test_compute_cost_table_from_the_synthetic_study():
 
 
 def test_no_compute_cost_section_without_a_study(committed):
-    assert "## Compute cost" not in (RESULTS / "README.md").read_text()
-    assert report.compute_cost_section(committed) is None
+    assert "## Compute cost" in (RESULTS / "README.md").read_text()
+    others = [s for s in committed if not s.label.startswith("compute-cost/")]
+    assert others and report.compute_cost_section(others) is None
 
 
 # -- the committed README and the command ---------------------------------------------------------------------
