@@ -70,7 +70,9 @@ def default_out_dir(spec: ExperimentSpec, command: str) -> Path:
 
 
 def git_state(root: Path = PROJECT_ROOT) -> dict:
-    """The commit and dirty flag of the checkout dgrasp runs from, or None values outside git."""
+    """The commit and dirty flag of the checkout dgrasp runs from, or None values outside git. Dirty means a
+    tracked file outside results/ differs from the commit: the results a run is writing are its output, not its
+    source, so `make reproduce` over committed results stays clean."""
 
     def run(*args: str) -> str | None:
         try:
@@ -80,7 +82,7 @@ def git_state(root: Path = PROJECT_ROOT) -> dict:
         return out.stdout.strip()
 
     commit = run("rev-parse", "HEAD")
-    status = run("status", "--porcelain", "--untracked-files=no") if commit else None
+    status = run("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results") if commit else None
     return {"commit": commit, "dirty": bool(status) if status is not None else None}
 
 

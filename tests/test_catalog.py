@@ -32,7 +32,9 @@ def test_labels_name_the_run_without_repeating_it(committed):
     both = ("intercept", "track")
     assert labels["circular|0.1"] == {f"circular 0.1 m/s, controller.type={c}" for c in both}
     assert labels["paper|0.1"] == {f"paper (linear) 0.1 m/s, controller.type={c}" for c in both}
-    assert labels["fetch-paper|0.1"] == {f"fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in both}
+    assert labels["fetch-paper|0.1"] == {
+        f"fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in both
+    }
     assert set(summary.loc[summary["source"] == "ablations/lambda", "setting"]) == {
         f"ablations/lambda (linear) 0.3 m/s, predictor.lam={lam}" for lam in ("0.9", "0.98", "1")
     }

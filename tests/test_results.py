@@ -1,12 +1,13 @@
 import json
 import os
 import stat
+import subprocess
 
 import pandas as pd
 import pytest
 
 from dgrasp import results
-from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text
+from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text, git_state
 from dgrasp.spec import ExperimentSpec, load_spec
 
 
@@ -86,3 +87,21 @@ def test_a_failure_before_start_leaves_an_earlier_run_json_alone(tmp_path):
     with pytest.raises(ValueError), results.locked_run(tmp_path):
         raise ValueError("bad input found under the lock")
     assert (tmp_path / "run.json").read_text() == before
+
+
+def _git(root, *args):
+    subprocess.run(["git", *args], cwd=root, check=True, capture_output=True)
+
+
+def test_git_state_is_dirty_for_code_but_not_for_the_results_being_written(tmp_path):
+    _git(tmp_path, "init", "-q")
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "summary.csv").write_text("a\n")
+    (tmp_path / "spec.yaml").write_text("name: x\n")
+    _git(tmp_path, "add", ".")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "x")
+    assert git_state(tmp_path)["dirty"] is False
+    (tmp_path / "results" / "summary.csv").write_text("b\n")  # a run rewriting committed results
+    assert git_state(tmp_path)["dirty"] is False
+    (tmp_path / "spec.yaml").write_text("name: y\n")  # an edited spec is a dirty source
+    assert git_state(tmp_path) == {"commit": git_state(tmp_path)["commit"], "dirty": True}
