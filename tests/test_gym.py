@@ -142,3 +142,16 @@ def test_two_environments_run_in_an_async_vector_env():
         assert obs["grasp_pose"].shape == (2, 4) and not terminated.any()
     finally:
         vec.close()
+
+
+def test_the_observation_carries_each_observed_yaw_wrapped_and_flags_the_unseen():
+    from dgrasp.gym.agent import ObservationBuffer, observe
+    from dgrasp.interface import Observation
+
+    buffer = ObservationBuffer(4)
+    buffer.recent.extend([Observation(0.0, 0.6, 0.1, 0.0, 3.5), Observation(0.1, 0.6, 0.2, 0.1)])  # a NaN yaw last
+    proprio = {"q": np.zeros(7), "qd": np.zeros(7), "opening": 0.04}
+    obs = observe(buffer, 0.2, proprio, ((0.6, 0.0, 0.3), (1.0, 0.0, 0.0, 0.0)))
+    np.testing.assert_allclose(obs["object_yaw"], [0.0, 3.5 - 2 * np.pi, 0.0, 0.0], atol=1e-6)  # newest first
+    np.testing.assert_array_equal(obs["object_yaw_valid"], [0.0, 1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(obs["object_valid"], [1.0, 1.0, 0.0, 0.0])

@@ -97,6 +97,8 @@ def observation_keys(n: int, n_joints: int) -> dict[str, int]:
         "object_y": n,
         "object_age": n,  # how long ago each was sampled (s)
         "object_valid": n,  # 1 for a slot that holds an observation, 0 for an empty one
+        "object_yaw": n,  # each observation's object yaw (rad, in [-π, π]; 0 where the observer saw none)
+        "object_yaw_valid": n,  # 1 where the observer reported a yaw (ground truth always; the camera on a long axis)
         "joint_pos": n_joints,  # rad
         "joint_vel": n_joints,  # rad/s
         "grasp_pose": 4,  # the grasp frame's x, y, z (m) and yaw (rad)
@@ -110,11 +112,14 @@ def observe(buffer: ObservationBuffer, t: float, proprio: dict, grasp: tuple) ->
     n = buffer.n
     recent = list(buffer.recent)[::-1]
     k = len(recent)
-    xs, ys, ages, valid = (np.zeros(n, dtype=np.float32) for _ in range(4))
+    xs, ys, ages, valid, yaws, yaw_valid = (np.zeros(n, dtype=np.float32) for _ in range(6))
     xs[:k] = [o.x for o in recent]
     ys[:k] = [o.y for o in recent]
     ages[:k] = [t - o.t for o in recent]
     valid[:k] = 1.0
+    seen = [math.isfinite(o.yaw) for o in recent]
+    yaws[:k] = [math.remainder(o.yaw, 2 * math.pi) if ok else 0.0 for o, ok in zip(recent, seen, strict=True)]
+    yaw_valid[:k] = seen
     position, quaternion = grasp
     since = 0.0 if math.isnan(buffer.t_first) else t - buffer.t_first
     return {
@@ -122,6 +127,8 @@ def observe(buffer: ObservationBuffer, t: float, proprio: dict, grasp: tuple) ->
         "object_y": ys,
         "object_age": ages,
         "object_valid": valid,
+        "object_yaw": yaws,
+        "object_yaw_valid": yaw_valid,
         "joint_pos": np.asarray(proprio["q"], dtype=np.float32),
         "joint_vel": np.asarray(proprio["qd"], dtype=np.float32),
         "grasp_pose": np.array([*position, grasp_yaw(quaternion)], dtype=np.float32),

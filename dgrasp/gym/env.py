@@ -35,6 +35,8 @@ BOUNDS = {  # finite bounds of each observation key (the values stay well inside
     "object_y": (-5.0, 5.0),
     "object_age": (0.0, 1e4),
     "object_valid": (0.0, 1.0),
+    "object_yaw": (-4.0, 4.0),
+    "object_yaw_valid": (0.0, 1.0),
     "joint_pos": (-10.0, 10.0),
     "joint_vel": (-100.0, 100.0),
     "grasp_pose": (-5.0, 5.0),
