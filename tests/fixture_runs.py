@@ -1,13 +1,18 @@
 """The fixed set of trial runs that guards refactors: record with `python -m tests.fixture_runs --record`.
 
-Each setting's trials.csv rows (10 trials) are stored under tests/fixtures/trials/; test_fixture_runs.py re-runs
-them and requires identical rows apart from the wall-clock columns.
+Each setting's trials.csv rows (10 trials) are stored under tests/fixtures/trials/, with the platform they were
+recorded on (platform.json); test_fixture_runs.py re-runs them and requires identical rows apart from the
+wall-clock columns on that platform, and on another the same outcomes with the measured values within TOLERANCE:
+numpy's SIMD kernels (sin, cos, exp…) differ in the last bit between CPUs (AVX-512 and AVX2 hosts, measured), and
+contact physics grows a last-bit difference in the plan into 0.1 mm differences at the close.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import platform
 import sys
 from pathlib import Path
 
@@ -17,6 +22,8 @@ from dgrasp.spec import load_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "tests" / "fixtures" / "trials"
+PLATFORM = FIXTURES / "platform.json"
+TOLERANCE = (1e-3, 0.02)  # off the recording's platform: |a − b| ≤ 1e-3 (m, s, °) + 2 % of |a| for a measured value
 TRIALS = 10
 SETTINGS = {
     "linear-0.1-down": ("linear.yaml", ["path.speed=0.1", "path.direction=-1"]),
@@ -59,8 +66,38 @@ def wall_clock_columns() -> tuple[str, ...]:
     return (*WALL_CLOCK_COLUMNS, "ik_time_wall")
 
 
-def differences(expected: pd.DataFrame, actual: pd.DataFrame) -> list[str]:
-    """Cells that differ, apart from the wall-clock columns (NaN equals NaN)."""
+def platform_fingerprint() -> dict:
+    """What decides the last bits of a trial: the CPU's instruction set as numpy dispatches on it, and the versions."""
+    from importlib.metadata import version
+
+    import numpy as np
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    return {
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pybullet": version("pybullet"),
+        "cpu_features": sorted(name for name, on in __cpu_features__.items() if on),
+    }
+
+
+def recorded_here() -> bool:
+    """True when the fixtures were recorded on a platform with this fingerprint (then rows must be identical)."""
+    return PLATFORM.is_file() and json.loads(PLATFORM.read_text()) == platform_fingerprint()
+
+
+def _close(a, b) -> bool:
+    """Equal, or both measured numbers (not ints: counts stay exact) within TOLERANCE."""
+    if isinstance(a, bool | str) or isinstance(b, bool | str) or not (isinstance(a, float) or isinstance(b, float)):
+        return False
+    atol, rtol = TOLERANCE
+    return abs(float(a) - float(b)) <= atol + rtol * abs(float(a))
+
+
+def differences(expected: pd.DataFrame, actual: pd.DataFrame, exact: bool = True) -> list[str]:
+    """Cells that differ, apart from the wall-clock columns (NaN equals NaN); with exact=False a measured value
+    within TOLERANCE counts as equal (outcomes, reasons and counts must still be identical)."""
     out = []
     skip = set(wall_clock_columns())
     cols = [c for c in expected.columns if c not in skip]
@@ -71,7 +108,7 @@ def differences(expected: pd.DataFrame, actual: pd.DataFrame) -> list[str]:
         for c in cols:
             a, b = expected.at[i, c], actual.at[i, c]
             same = (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)) or a == b
-            if not same and not (pd.isna(a) and pd.isna(b)):
+            if not same and not (pd.isna(a) and pd.isna(b)) and (exact or not _close(a, b)):
                 out.append(f"trial {i} {c}: {a!r} -> {b!r}")
     return out
 
@@ -119,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.record:
             FIXTURES.mkdir(parents=True, exist_ok=True)
             frame.to_csv(path, index=False, lineterminator="\n")
+            PLATFORM.write_text(json.dumps(platform_fingerprint(), indent=1) + "\n")
             print(f"{name}: {len(frame)} rows recorded")
         else:
             diff = differences(
@@ -126,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                 pd.read_csv(
                     __import__("io").StringIO(frame.to_csv(index=False)), keep_default_na=False, na_values=[""]
                 ),
+                exact=recorded_here(),
             )
             bad += bool(diff)
             print(f"{name}: {'identical' if not diff else f'{len(diff)} differences'}")
