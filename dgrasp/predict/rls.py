@@ -120,11 +120,16 @@ class RLS:
             denom = lam + phi @ Pphi
             self.K = Pphi / denom  # K = Pφ / (λ + φᵀPφ)
             self.theta = self.theta + self.K * error  # θ ← θ + K e
-            P = (self.P - np.outer(self.K, Pphi)) / lam  # P ← (P − KφᵀP) / λ
+            P = self.P - self.K[:, None] * Pphi  # P ← (P − KφᵀP) / λ  (the outer product, broadcast)
+            if lam != 1.0:  # x / 1 and 1 · x are exact: skipping them leaves every bit as it was
+                P /= lam
+                self.cost *= lam
+                self.S = (lam * lam) * self.S
+                self.weight *= lam
             self.P = 0.5 * (P + P.T)
-            self.cost = lam * self.cost + lam * error * error / denom
-            self.S = lam * lam * self.S + np.outer(phi, phi)  # S ← λ'² S + φφᵀ
-            self.weight = lam * self.weight + 1.0
+            self.cost = self.cost + lam * error * error / denom
+            self.S = self.S + phi[:, None] * phi  # S ← λ'² S + φφᵀ
+            self.weight = self.weight + 1.0
             errors[i] = error
             lam = 1.0
         self.n += 1
