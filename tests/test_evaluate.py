@@ -181,7 +181,7 @@ def test_ctrl_c_keeps_finished_trials_and_resume_completes_the_run(tmp_path):
     import sys
     import time
 
-    trials = 16
+    trials = 8  # with 2 workers, at most two more finish between the third and the signal
     base = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", str(trials), "--workers", "2"]
     env = {**os.environ, "DGRASP_PROGRESS": "0"}
     interrupted = tmp_path / "interrupted"
