@@ -23,7 +23,8 @@ from dgrasp.spec import load_spec
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "tests" / "fixtures" / "trials"
 PLATFORM = FIXTURES / "platform.json"
-TOLERANCE = (1e-3, 0.02)  # off the recording's platform: |a − b| ≤ 1e-3 (m, s, °) + 2 % of |a| for a measured value
+TOLERANCE = (1e-3, 0.02)  # off the recording's platform: |a − b| ≤ 1e-3 (m, s) + 2 % of |a| for a measured value
+ANGLE_TOLERANCE = {"yaw_error": 1.0}  # degrees: the cube's yaw at the close on a turntable (measured: ≤ 0.7°)
 TRIALS = 10
 SETTINGS = {
     "linear-0.1-down": ("linear.yaml", ["path.speed=0.1", "path.direction=-1"]),
@@ -87,11 +88,14 @@ def recorded_here() -> bool:
     return PLATFORM.is_file() and json.loads(PLATFORM.read_text()) == platform_fingerprint()
 
 
-def _close(a, b) -> bool:
-    """Equal, or both measured numbers (not ints: counts stay exact) within TOLERANCE."""
+def _close(column: str, a, b) -> bool:
+    """Equal, or both measured numbers (not ints: counts stay exact) within TOLERANCE (ANGLE_TOLERANCE's columns:
+    within that many degrees)."""
     if isinstance(a, bool | str) or isinstance(b, bool | str) or not (isinstance(a, float) or isinstance(b, float)):
         return False
     atol, rtol = TOLERANCE
+    if column in ANGLE_TOLERANCE:
+        atol, rtol = ANGLE_TOLERANCE[column], 0.0
     return abs(float(a) - float(b)) <= atol + rtol * abs(float(a))
 
 
@@ -108,7 +112,7 @@ def differences(expected: pd.DataFrame, actual: pd.DataFrame, exact: bool = True
         for c in cols:
             a, b = expected.at[i, c], actual.at[i, c]
             same = (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)) or a == b
-            if not same and not (pd.isna(a) and pd.isna(b)) and (exact or not _close(a, b)):
+            if not same and not (pd.isna(a) and pd.isna(b)) and (exact or not _close(c, a, b)):
                 out.append(f"trial {i} {c}: {a!r} -> {b!r}")
     return out
 

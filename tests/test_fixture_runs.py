@@ -40,5 +40,6 @@ def test_off_the_recording_platform_outcomes_stay_exact_and_values_close():
     values = row.assign(pred_error=0.0041, t_intercept=2.5000001)
     assert fixture_runs.differences(row, values, exact=False) == []
     assert len(fixture_runs.differences(row, values, exact=True)) == 2
+    assert fixture_runs.differences(row.assign(yaw_error=1.0), row.assign(yaw_error=1.7), exact=False) == []
     for changed in ({"success": False}, {"failure_reason": "dropped"}, {"plans": 3}, {"pred_error": 0.0055}):
         assert fixture_runs.differences(row, row.assign(**changed), exact=False) != [], changed

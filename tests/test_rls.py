@@ -545,7 +545,8 @@ def test_predictor_auto_matches_known_omega():
     assert auto.omega == pytest.approx(OMEGA_SINE, rel=1e-6)
     known = feed(PathPredictor(degree=1, omega=auto.omega, converge_tol=1e-3), "sinusoidal", t)
     ts = np.linspace(0.0, 3.0, 13)
-    np.testing.assert_array_equal(auto.predict(ts), known.predict(ts))
+    # the replay solves the weighted normal equations in one batch; the known-ω fit is the recursion
+    np.testing.assert_allclose(auto.predict(ts), known.predict(ts), rtol=1e-11, atol=1e-12)
     assert auto.converged() == known.converged()
 
 
@@ -588,7 +589,7 @@ def test_predictor_auto_circle_matches_known_magnitude():
     known = feed(PathPredictor(degree=0, omega=abs(auto.omega), oscillation="circle"), "", t, xy)
     assert known.omega == auto.omega
     ts = np.linspace(0.0, 4.0, 9)
-    np.testing.assert_array_equal(auto.predict(ts), known.predict(ts))
+    np.testing.assert_allclose(auto.predict(ts), known.predict(ts), rtol=1e-11, atol=1e-12)  # batch vs recursion
 
 
 @pytest.mark.parametrize(
@@ -665,3 +666,25 @@ def test_a_negative_prediction_variance_is_an_error_not_a_zero():
     fit.S = -fit.S  # a covariance that lost its meaning (negative definite)
     with pytest.raises(FloatingPointError, match="negative prediction variance"):
         fit.prediction_std(np.array([1.5]))
+
+
+@pytest.mark.parametrize("lam", [1.0, 0.98])
+@pytest.mark.parametrize(("oscillation", "degree", "omega"), [("circle", 0, -1.3), ("y", 1, 1.57), ("both", 2, 0.0)])
+def test_the_batch_absorb_is_the_recursion(lam, oscillation, degree, omega):
+    """PathRLS.update_all (one solve) against N calls of update (the paper's recursion): θ, P, S, cost, weight."""
+    rng = np.random.default_rng(3)
+    t = np.arange(300) / 60.0
+    x = 0.6 + 0.15 * np.cos(1.3 * t) + rng.normal(0, 0.002, t.size)
+    y = 0.15 * np.sin(1.3 * t) + rng.normal(0, 0.002, t.size)
+    recursion, batch = PathRLS(degree, omega, oscillation, lam=lam), PathRLS(degree, omega, oscillation, lam=lam)
+    for row in zip(t, x, y, strict=True):
+        recursion.update(*row)
+    batch.update_all(t, x, y)
+    assert (batch.n, batch.t0) == (recursion.n, recursion.t0)
+    for name in ("theta", "P", "S"):
+        a, b = getattr(recursion, name), getattr(batch, name)
+        assert np.max(np.abs(a - b)) <= 1e-8 * np.max(np.abs(a)), name
+    assert batch.cost == pytest.approx(recursion.cost, rel=1e-8)
+    assert batch.weight == pytest.approx(recursion.weight, rel=1e-12)
+    with pytest.raises(ValueError, match="reset state"):
+        batch.update_all(t, x, y)

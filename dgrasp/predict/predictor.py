@@ -39,10 +39,10 @@ class PathPredictor:
     **Auto ω.** With ``omega="auto"`` every observation is buffered. Once `omega_auto_min_obs`
     exist, and then every `omega_refresh` observations, |ω| is estimated from the whole buffer with
     :func:`estimate_omega` (the structure's residual); if it changed, the fitters are rebuilt by
-    replaying the buffer, so the state equals having known that ω from the start. `converged`
+    rebuilding them from the buffer, so the state equals having known that ω from the start. `converged`
     then also needs the relative change of |ω| at the latest re-estimate to be below `omega_tol`
     (so at least two estimates). A re-estimate costs one :func:`estimate_omega` call plus, if ω
-    changed, a replay of all N buffered observations: O(N) each, O(N²/omega_refresh) over a
+    changed, a batch solve over all N buffered observations: O(N) each, O(N²/omega_refresh) over a
     trial (docs/rls.md gives measured times).
 
     Parameters
@@ -239,18 +239,21 @@ class PathPredictor:
         return [] if self.detector is None else list(self.detector.detections)
 
     def _replay(self) -> None:
-        """Rebuild the fitters at the current ω from the buffer. The streak depends only on the last
-        `converge_count` changes (it is capped there), so only those are recomputed."""
+        """Rebuild the fitters at the current ω from the buffer: all but the last `converge_count` observations in
+        one batch solve (the recursion's state, see PathRLS.update_all), those one by one, since the streak depends
+        only on the last `converge_count` changes (it is capped there)."""
         self._fitters = self._make_fitters()
         self._best = 0
         self._streak = 0
         rows = self._buffer[self._since :]
-        tail = len(rows) - self.converge_count
-        for i, row in enumerate(rows):
-            if i < tail:
-                self._step(*row)
-            else:
-                self._absorb(*row)
+        tail = max(len(rows) - self.converge_count, 0)
+        if tail:
+            t, x, y = np.array(rows[:tail]).T
+            for fitter in self._fitters:
+                fitter.update_all(t, x, y)
+            self._best = min(range(len(self._fitters)), key=lambda i: self._fitters[i].cost)
+        for row in rows[tail:]:
+            self._absorb(*row)
 
     def _step(self, t: float, x: float, y: float) -> None:
         for fitter in self._fitters:

@@ -135,6 +135,32 @@ class RLS:
         self.n += 1
         return errors
 
+    def absorb_all(self, rows, values) -> None:
+        """From the reset state, absorb N observations at once: `rows` (N, m, n_features), `values` (N, m).
+
+        In exact arithmetic the state is that of N calls of `absorb`: with weights w_k = λ^(N−1−k), θ solves
+        (λᴺ/δ I + Σ w_k φφᵀ) θ = Σ w_k φ y, P is that matrix's inverse, S = Σ w_k² φφᵀ, and the cost is the
+        recursion's own identity, Σ w_k (y − φᵀθ)² + λᴺ/δ θᵀθ. One solve instead of N·m rank-one updates; the
+        floating point differs from the recursion in the last bits (tests/test_rls.py compares them).
+        """
+        if self.n:
+            raise ValueError("absorb_all starts from the reset state (n = 0)")
+        rows, values = np.asarray(rows, dtype=float), np.asarray(values, dtype=float)
+        N = len(rows)
+        if N == 0:
+            return
+        w = self.lam ** np.arange(N - 1, -1, -1, dtype=float)
+        prior = self.lam**N / self.delta
+        A = np.einsum("k,kri,krj->ij", w, rows, rows) + prior * np.eye(self.n_features)
+        self.theta = np.linalg.solve(A, np.einsum("k,kri,kr->i", w, rows, values))
+        P = np.linalg.inv(A)
+        self.P = 0.5 * (P + P.T)
+        residuals = values - rows @ self.theta
+        self.cost = float(w @ np.sum(residuals**2, axis=1) + prior * self.theta @ self.theta)
+        self.S = np.einsum("k,kri,krj->ij", w * w, rows, rows)
+        self.weight = float(w.sum() * rows.shape[1])
+        self.n, self.K = N, None
+
 
 class HybridRLS(RLS):
     """RLS fit of one coordinate with the hybrid model of [1]_.
@@ -286,6 +312,13 @@ class PathRLS(RLS):
         if self.t0 is None:
             self.t0 = t
         return self.absorb(self.features(t), (x, y))
+
+    def update_all(self, t, x, y) -> None:
+        """From the reset state, absorb the observations (t_k, x_k, y_k) (s, m; finite) at once (see `absorb_all`)."""
+        t = np.asarray(t, dtype=float)
+        if self.t0 is None and t.size:
+            self.t0 = float(t[0])
+        self.absorb_all(self.features(t), np.stack([np.asarray(x, dtype=float), np.asarray(y, dtype=float)], axis=1))
 
     def predict(self, t) -> np.ndarray:
         """Positions (m): shape (2,) for a scalar time t (s), t.shape + (2,) for an array."""
