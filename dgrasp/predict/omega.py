@@ -3,13 +3,11 @@
 ω is only identifiable once the data cover enough of a period: over a short arc a sinusoid is nearly a polynomial in
 time, so for small ω·(t[-1] − t[0]) noise dominates the estimate. The RSS of the whole grid is computed at once by
 projecting out the polynomials (one QR) and solving the remaining 2 × 2 (2k × 2k for k ``"both"`` columns) systems,
-so a call costs O(n_grid · N) operations (twice that for ``"circle"``), plus about 40 single-ω evaluations for the
+so a call costs O(n_grid · N) operations (twice that for ``"circle"``), plus 86 evaluations in 6 calls for the
 refinement.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -17,7 +15,8 @@ from dgrasp.predict.features import OSCILLATION, check_count, check_degree, chec
 
 __all__ = ["estimate_omega"]
 
-GOLDEN = (math.sqrt(5) - 1) / 2
+REFINE_POINTS = 17  # per round of the refinement between the best grid point's neighbours
+REFINE_ROUNDS = 5  # each narrows the bracket 8-fold: 5 rounds take ±2.7 % (the grid's step) to ±1e-6 relative
 
 
 def estimate_omega(
@@ -35,7 +34,7 @@ def estimate_omega(
 
     For each ω on a geometric grid over [omega_min, omega_max] the model (polynomials plus the trig
     features placed as `oscillation` says) is fitted by linear least squares and its residual sum of
-    squares (RSS) computed; the best grid point is refined by golden-section search between its
+    squares (RSS) computed; the best grid point is refined by narrowing grids between its
     neighbours. With ``"both"`` every column of `y` has its own pair and the RSS of the columns are
     added, so they share one ω. With ``"x"`` or ``"y"`` only that column of the (N, 2) `y` is used,
     since the other's residual does not depend on ω. With ``"circle"`` x and y share one rotating
@@ -92,7 +91,7 @@ def _search(rss, omega_min: float, omega_max: float, n_grid: int, both_signs: bo
     sign, j = (1.0, i) if i < n_grid else (-1.0, i - n_grid)
     mags = np.abs(grid[:n_grid])
     lo, hi = mags[max(j - 1, 0)], mags[min(j + 1, n_grid - 1)]
-    refined = _golden_section(lambda m: float(rss([sign * m])[0]), lo, hi)
+    refined = _refine(lambda m: rss(sign * m), lo, hi)
     magnitude, best = min([(mags[j], costs[i]), *refined], key=lambda c: c[1])
     return float(sign * magnitude), float(best)
 
@@ -170,17 +169,22 @@ class _TrigResidual:
         return total
 
 
-def _golden_section(f, lo: float, hi: float) -> list[tuple[float, float]]:
-    """Golden-section search for the minimum of f on [lo, hi]; the last two (x, f(x)) evaluated."""
-    a, b = hi - GOLDEN * (hi - lo), lo + GOLDEN * (hi - lo)
-    fa, fb = f(a), f(b)
-    while hi - lo > 1e-9 * hi:
-        if fa < fb:
-            hi, b, fb = b, a, fa
-            a = hi - GOLDEN * (hi - lo)
-            fa = f(a)
-        else:
-            lo, a, fa = a, b, fb
-            b = lo + GOLDEN * (hi - lo)
-            fb = f(b)
-    return [(a, fa), (b, fb)]
+def _refine(f, lo: float, hi: float) -> list[tuple[float, float]]:
+    """The minimum of f (vectorised: an array of ω → an array of costs) on [lo, hi]: REFINE_ROUNDS rounds of a
+    REFINE_POINTS grid, each narrowed to the best point's neighbours (÷ (REFINE_POINTS − 1) / 2 a round), then the
+    vertex of the parabola through the last best three. Returns the candidates (x, f(x)): the last grid's best and
+    the vertex. One evaluation call per round instead of one per golden-section step (40 of them)."""
+    for _ in range(REFINE_ROUNDS):
+        xs = np.linspace(lo, hi, REFINE_POINTS)
+        fs = f(xs)
+        i = int(np.argmin(fs))
+        lo, hi = xs[max(i - 1, 0)], xs[min(i + 1, REFINE_POINTS - 1)]
+    best = (float(xs[i]), float(fs[i]))
+    if not 0 < i < REFINE_POINTS - 1:
+        return [best]
+    (x0, x1, x2), (f0, f1, f2) = xs[i - 1 : i + 2], fs[i - 1 : i + 2]
+    curvature = (f2 - 2 * f1 + f0) / (x1 - x0) ** 2
+    if not curvature > 0:
+        return [best]
+    vertex = float(np.clip(x1 - (f2 - f0) / (2 * (x1 - x0) * curvature), x0, x2))
+    return [best, (vertex, float(f(np.array([vertex]))[0]))]
