@@ -284,6 +284,30 @@ def estimate(studies: Sequence[Study], workers: int) -> str:
     return "\n".join([head, *rows, f"| all | | | {total:.0f} | {total / workers:.0f} |"])
 
 
+def measured_costs(results: Path) -> str:
+    """What each run folder under `results` took, from its run.json (start and end, wall seconds on the workers it
+    ran on), in the order they ran; and the span from the first start to the last end."""
+    import datetime
+    import json
+
+    runs = []
+    for path in results.rglob("run.json"):
+        info = json.loads(path.read_text())
+        if "start" in info and "end" in info:
+            start, end = (datetime.datetime.fromisoformat(info[k]) for k in ("start", "end"))
+            runs.append((start, end, path.parent.relative_to(results).as_posix(), info))
+    runs.sort(key=lambda run: run[0])
+    rows = [
+        f"| {name} | {info.get('points', '')} | {info.get('trials', '')} | {(end - start).total_seconds():.0f} |"
+        for start, end, name, info in runs
+    ]
+    busy = sum((end - start).total_seconds() for start, end, _, _ in runs)
+    span = (runs[-1][1] - runs[0][0]).total_seconds() if runs else 0.0
+    head = "| run folder | settings | trials each | wall s |\n|---|---|---|---|"
+    tail = f"| all runs | | | {busy:.0f} (first start to last end: {span:.0f}) |"
+    return "\n".join([head, *rows, tail])
+
+
 def _picked(study: Study, wanted: str) -> bool:
     """--only: a study's folder, or a folder above it ("forgetting/" or "forgetting")."""
     return study.out == wanted or study.out.startswith(wanted.rstrip("/") + "/")
@@ -296,6 +320,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--full", action="store_true", help=f"the headline settings, {FULL_TRIALS} trials each")
     parser.add_argument("--trials", type=int, default=None, help="trials per setting of every study run")
     parser.add_argument("--estimate", action="store_true", help="print what each study costs; run none")
+    parser.add_argument("--costs", action="store_true", help="print what each run folder of --out took; run none")
     parser.add_argument("--backend", choices=("local", "dask"), default="local", help="where trials run")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address (with --backend dask)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="the results folder (default: results)")
@@ -314,6 +339,9 @@ def main(argv: list[str] | None = None) -> int:
         if unknown:
             parser.error(f"--only: no study {', '.join(unknown)}")
         studies = tuple(s for s in studies if any(_picked(s, w) for w in wanted))
+    if args.costs:
+        print(measured_costs(where.results))
+        return 0
     if args.estimate:
         print(estimate(studies, args.workers or runner.default_workers()))
         return 0

@@ -57,3 +57,20 @@ def test_the_readme_reports_powered_settings_with_their_intervals():
     assert "497/500" in text and "[0.98, 1.00]" in text and "0.992" in text and "381 trials" in text
     assert "linear 0.3 m/s" not in text
     assert powered_section(summary[summary["trials"] < 100]) is None
+
+
+def test_measured_costs_lists_each_run_folder_in_the_order_it_ran(tmp_path):
+    import json
+
+    for name, start, end in (("b", "00:00:10", "00:01:40"), ("a/c", "00:00:00", "00:00:09")):
+        (tmp_path / name).mkdir(parents=True)
+        info = {"start": f"2026-12-21T{start}+00:00", "end": f"2026-12-21T{end}+00:00", "points": 2, "trials": 25}
+        (tmp_path / name / "run.json").write_text(json.dumps(info))
+    (tmp_path / "unfinished").mkdir()
+    (tmp_path / "unfinished" / "run.json").write_text(json.dumps({"start": "2026-12-21T00:02:00+00:00"}))
+    lines = reproduce.measured_costs(tmp_path).splitlines()
+    assert lines[2:] == [
+        "| a/c | 2 | 25 | 9 |",
+        "| b | 2 | 25 | 90 |",
+        "| all runs | | | 99 (first start to last end: 100) |",
+    ]
