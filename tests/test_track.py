@@ -107,7 +107,7 @@ def test_the_velocity_layer_keeps_speed_acceleration_and_range():
     from dgrasp.compute import ComputeLedger, ComputeModel
     from dgrasp.env import setting_resources
     from dgrasp.sim.kinematics import Kinematics
-    from dgrasp.sim.servo import VelocityServo
+    from dgrasp.sim.servo import RANGE_MARGIN, VelocityServo
     from dgrasp.spec import ExperimentSpec
 
     spec = ExperimentSpec()
@@ -122,5 +122,21 @@ def test_the_velocity_layer_keeps_speed_acceleration_and_range():
         assert np.all(np.abs(qd) <= lim.v_max + 1e-9)
         assert np.all(np.abs(qd - qd_prev) <= lim.a_max * dt + 1e-9)
         assert np.all(q >= lim.lower - 1e-9) and np.all(q <= lim.upper + 1e-9)
+        # and they brake to rest inside RANGE_MARGIN, where the measured joints (a little ahead) still have room
+        assert np.all(q >= lim.lower + RANGE_MARGIN / 2) and np.all(q <= lim.upper - RANGE_MARGIN / 2)
         qd_prev = qd
     assert robot.ledger.servo_steps == 480
+
+
+@pytest.mark.sim
+def test_carrying_the_cube_off_a_turntable_brakes_the_wrist_before_its_range_ends():
+    """Measured on the committed circle study (0.2 m/s, trial 5): during the lift the wrist counter-rotates at
+    2.4 rad/s into the end of its range; the velocity layer's common scaling left it too fast to stop, the joint
+    stopped dead at its limit and the acceleration peaked at 2.7x the datasheet."""
+    from dgrasp.spec import load_spec
+    from dgrasp.trial import run_trial
+    from tests.conftest import EXPERIMENTS
+
+    spec = load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.2", "controller.type=track"])
+    row = run_trial(spec, 5)
+    assert row.success and row.peak_qd_ratio <= V_TOL and row.peak_qdd_ratio <= A_TOL, row.peak_qdd_ratio

@@ -19,6 +19,8 @@ from dgrasp.rates import DAMPING, nearest_velocity
 TILT_GAIN = 10.0  # 1/s: the tilt of the grasp frame from straight down is corrected at this rate
 MARGIN = 0.95  # of the velocity and acceleration limits
 YAW_SOFT = 0.01  # the yaw's least-squares weight when the whole twist is beyond the limits
+RANGE_MARGIN = 0.02  # rad: the commanded joints stop this far inside the URDF range, since the measured joints run up
+# to 0.01 rad ahead of the commands; a joint that reaches the range's end stops dead there (a 2.7x acceleration peak)
 
 
 class VelocityServo:
@@ -50,11 +52,11 @@ class VelocityServo:
         return qd * (MARGIN / ratio) if ratio > MARGIN else qd
 
     def _braking(self, qd: np.ndarray) -> np.ndarray:
-        """qd limited, joint by joint, to what still stops before the joint's range ends at MARGIN of its
-        acceleration: |qd| ≤ √(2 a d) towards a limit d radians away."""
+        """qd limited, joint by joint, to what still stops RANGE_MARGIN before the joint's range ends at MARGIN of
+        its acceleration: |qd| ≤ √(2 a d) towards a stop d radians away."""
         lim = self.limits
-        room_up = np.maximum(lim.upper - self.q, 0.0)
-        room_down = np.maximum(self.q - lim.lower, 0.0)
+        room_up = np.maximum(lim.upper - RANGE_MARGIN - self.q, 0.0)
+        room_down = np.maximum(self.q - lim.lower - RANGE_MARGIN, 0.0)
         a = MARGIN * lim.a_max
         return np.clip(qd, -np.sqrt(2 * a * room_down), np.sqrt(2 * a * room_up))
 
@@ -70,7 +72,11 @@ class VelocityServo:
         qd = self._braking(qd)
         change = qd - self.qd
         over = float(np.max(np.abs(change) / (MARGIN * lim.a_max * dt)))
-        self.qd = self.qd + (change / over if over > 1 else change)  # scaled together: the direction is kept
+        qd = self.qd + (change / over if over > 1 else change)  # scaled together: the direction is kept
+        # and again joint by joint, within the full acceleration limit: the common scaling may have left a joint too
+        # fast to stop before its range ends (a joint that reaches it stops dead: measured peaks of 2.7x the limit)
+        step = lim.a_max * dt
+        self.qd = np.clip(self._braking(qd), self.qd - step, self.qd + step)
         self.q = np.clip(self.q + self.qd * dt, lim.lower, lim.upper)
         self.ledger.charge_servo(time.perf_counter() - start)
         return self.q.copy(), self.qd.copy()
