@@ -26,16 +26,26 @@ arm:
 object:
   shape: cube
   size: 0.05
+  dims: null
+  radius: null
+  height: null
+  urdf: null
+  index: null
+  scale: 1.0
   mass: 0.1
   friction: 0.8
 path:
   speed: 0.1
   ramp: 0.25
+  profile:
+    type: constant
   type: linear
   x: 0.6
   start_y: null
   start_distance: 0.7
   direction: -1
+  angle: null
+  pose: null
 observer:
   type: camera
   rate_hz: 30.0
@@ -53,7 +63,11 @@ predictor:
   - 1
   omega: 0.0
   oscillation: both
-  lam: 1.0
+  lam: null
+  memory_s: null
+  detector: 'off'
+  detect_threshold: 35.0
+  detect_drift: 2.0
   delta: 100000000.0
   converge_tol: 0.005
   min_observations: 10
@@ -66,13 +80,39 @@ planner:
   spacing: 0.02
   ik_timeout: 0.05
   ik_solver: pybullet
-  ik_solvers: 4
   tpose_table: auto
+  tpose_grid: auto
+  tpose_step: 0.1
   compute_time: model
-  ik_call_s: 0.002
+  ik_call_s: 0.0005
   plan_call_s: 0.005
+  jacobian_call_s: 0.0002
+  otg_call_s: 0.0002
   margin: 0.05
+  max_replans: 3
   refine_arrival: true
+controller:
+  type: intercept
+  track:
+    rate_hz: 60.0
+    gain: 10.0
+    approach_height: 0.04
+    descend_speed: 0.2
+    close_above: 0.02
+    lift_speed: 0.5
+    brake: 3.0
+    meet_step: 0.05
+    meet_horizon: 2.0
+    replan_tol: 0.005
+    meet_slack: 0.15
+    on_tol: 0.004
+    close_tol: 0.005
+    yaw_tol: 8.0
+    predictor: local
+    local_degree: 1
+    local_memory_s: 0.4
+    converge_std: 0.01
+    converge_horizon: 0.3
 gripper:
   max_opening: 0.08
   velocity: 0.1
