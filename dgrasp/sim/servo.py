@@ -19,8 +19,10 @@ from dgrasp.rates import DAMPING, nearest_velocity
 TILT_GAIN = 10.0  # 1/s: the tilt of the grasp frame from straight down is corrected at this rate
 MARGIN = 0.95  # of the velocity and acceleration limits
 YAW_SOFT = 0.01  # the yaw's least-squares weight when the whole twist is beyond the limits
-RANGE_MARGIN = 0.02  # rad: the commanded joints stop this far inside the URDF range, since the measured joints run up
-# to 0.01 rad ahead of the commands; a joint that reaches the range's end stops dead there (a 2.7x acceleration peak)
+# rad: the commanded joints brake to rest this far inside the URDF range, for the measured joints' lead over the
+# commands (0.01 rad at 2 rad/s, less as they slow); a joint that reaches its range's end stops dead there (a 2.7x
+# acceleration peak). 0.02 rad was measured to cost the gym's TrackPolicy 4 of 25 circle episodes (seeds 3, 10, 20, 22).
+RANGE_MARGIN = 0.005
 
 
 class VelocityServo:
