@@ -157,7 +157,7 @@ def test_the_paper_geometry_is_read_from_the_spec_not_the_folder_name(tmp_path, 
     # the folder named linear holds the paper's spec, one setting per controller
     assert compared == {f"linear 0.1 m/s, controller.type={c}" for c in CONTROLLERS}
     names = {c.setting.split(" ")[0] for c in report.comparisons(committed) if c.quantity == "success"}
-    assert names == {"paper", "fetch-paper", "compute-cost/paper"}
+    assert names == {"paper", "fetch-paper", "compute-cost/paper", "full/paper", "full/fetch-paper"}
 
 
 def test_committed_paper_comparison_is_like_for_like(committed):
@@ -170,6 +170,9 @@ def test_committed_paper_comparison_is_like_for_like(committed):
         *(f"fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in CONTROLLERS),
         # the compute-cost study's 0.3 m/s rows have no paper value to compare with
         *(f"compute-cost/paper (linear) 0.1 m/s, planner.ik_call_s={c}, planner.ik_timeout=2" for c in costs),
+        # make reproduce-full's 500-trial runs on the paper's geometry
+        *(f"full/paper (linear) 0.1 m/s, controller.type={c}" for c in CONTROLLERS),
+        *(f"full/fetch-paper (linear) 0.1 m/s, controller.type={c}, robot=fetch" for c in CONTROLLERS),
     }
     assert all(c.verdict in ("ahead", "comparable", "behind") for c in rows if c.quantity == "success")
     assert all(c.verdict in ("ahead", "comparable", "behind", "no data") for c in rows)  # no data: no grasp to time
