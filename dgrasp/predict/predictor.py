@@ -251,14 +251,18 @@ class PathPredictor:
             t, x, y = np.array(rows[:tail]).T
             for fitter in self._fitters:
                 fitter.update_all(t, x, y)
-            self._best = min(range(len(self._fitters)), key=lambda i: self._fitters[i].cost)
+            self._best = self._least_cost()
         for row in rows[tail:]:
             self._absorb(*row)
 
     def _step(self, t: float, x: float, y: float) -> None:
         for fitter in self._fitters:
             fitter.update(t, x, y)
-        self._best = min(range(len(self._fitters)), key=lambda i: self._fitters[i].cost)
+        self._best = self._least_cost()
+
+    def _least_cost(self) -> int:
+        """The fitter in use: the one of least cost (the first on a tie; a circle's two directions)."""
+        return min(range(len(self._fitters)), key=lambda i: self._fitters[i].cost)
 
     def _absorb(self, t: float, x: float, y: float) -> None:
         """Absorb one observation and update the streak of small changes of the prediction."""
