@@ -94,7 +94,7 @@ class InterceptPlanner:
     margin: float
     reach: ReachSolver
     compute: ComputeLedger
-    in_workspace: Callable[[np.ndarray], np.ndarray] = field(default=lambda p: np.ones(len(p), bool))
+    in_workspace: Callable[[np.ndarray, np.ndarray], np.ndarray] = field(default=lambda p, t: np.ones(len(p), bool))
     bias: float = 0.0  # learnt excess of planned move times over the table (s); grows when candidates arrive late
     object_half: tuple[float, float] | None = None  # footprint half-extents along the grasp frame's x and y (m); with
     # `opening`, enables the approach-corridor check
@@ -102,6 +102,7 @@ class InterceptPlanner:
     opening: float | None = None  # finger opening while waiting (m)
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
     t_pose_xy: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # t_pose(points, yaws); else t_pose(y)
+    headings: Callable[[np.ndarray], np.ndarray] | None = None  # the object's heading at times T; else from P
 
     def plan(self, now: float, predict: Callable[[np.ndarray], np.ndarray], spent: float = 0.0) -> InterceptPlan:
         """Plan at trial time `now` (s) from the prediction `predict(T) -> (N, 2)`; `spent` is compute already
@@ -113,11 +114,11 @@ class InterceptPlanner:
             self.compute.charge_pass(time.perf_counter() - start)
             return self._none(now, start, mark, "horizon reached")
         P = np.asarray(predict(T), dtype=float)
-        headings = path_headings(P)
+        headings = path_headings(P) if self.headings is None else np.asarray(self.headings(T), dtype=float)
         table = self.t_pose_xy(P, headings) if self.t_pose_xy is not None else self.t_pose(P[:, 1])
         tp = np.asarray(table, dtype=float) + self.bias
         arrive = now + spent + self.compute.model.expected(self.k) + tp
-        usable = np.isfinite(tp) & np.isfinite(P).all(axis=1) & self.in_workspace(P)
+        usable = np.isfinite(tp) & np.isfinite(P).all(axis=1) & self.in_workspace(P, T)
         ok = usable & (T - (arrive + self.t_gripper) > self.margin)
         picks = self._sample(T, P, headings, ok, arrive) if ok.any() else []
         self.compute.charge_pass(time.perf_counter() - start)
@@ -193,8 +194,10 @@ class InterceptPlanner:
 
     def _sample(self, T, P, headings, ok, arrive) -> list[int]:
         """Indices of up to k usable points: the earliest the object can reach without running into the waiting
-        fingers, then every `spacing` metres of path."""
+        fingers, then every `spacing` metres of path (of time at REST_SPACING for an object at rest)."""
         steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
+        # where the object rests (relative to the robot), candidates are spaced in time as if it moved at REST_SPACING
+        steps = np.where(steps < RESTING * np.diff(T), REST_SPACING * np.diff(T), steps)
         along = np.concatenate([[0.0], np.cumsum(steps)])
         picks: list[int] = []
         for i in np.flatnonzero(ok):
@@ -209,6 +212,10 @@ class InterceptPlanner:
 
 FINGER_INSET = 0.004  # the fingers' inner faces may be this much inside opening/2 (m)
 FINGER_LEAD = 0.15  # the fingers are at the object's height from this long before the arm's arrival (s)
+ARRIVE_TOL = 0.001  # m: an object this close to its nearest approach for longer than REST_DWELL (s) rests there
+REST_DWELL = 0.25
+RESTING = 0.005  # m/s: a predicted path slower than this over an arrival window is an object at rest
+REST_SPACING = 0.1  # m/s: an object at rest gets candidates spaced in time as a belt at this speed would
 TABLE_SLACK = 0.3  # the pre-filter by table times assumes the arm may arrive this much earlier (s)
 
 
@@ -239,12 +246,30 @@ def _no_choice_reason(candidates: Sequence[Candidate]) -> str:
     return "no candidate reachable in time"
 
 
+def _resting(P: np.ndarray, T: np.ndarray) -> bool:
+    """Whether the path sampled at P (N, 2) over times T is slower than RESTING on average (its length, not the
+    distance of its ends: a circle returns to where it started)."""
+    length = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+    return length < RESTING * float(T[-1] - T[0])
+
+
+def resting(predict: Callable[[np.ndarray], np.ndarray], t: float, window: float) -> bool:
+    """Whether the predicted object stays at rest (relative to the robot) over t ± window (s)."""
+    T = np.linspace(t - window, t + window, 25)
+    return _resting(np.asarray(predict(T)), T)
+
+
 def arrival_time(predict: Callable[[np.ndarray], np.ndarray], point, t_guess: float, window: float, dt: float) -> float:
     """When the predicted path passes closest to `point` (m), searched within t_guess ± window (s)."""
     T = np.arange(t_guess - window, t_guess + window + dt / 2, dt)
     P = np.asarray(predict(T))
+    if _resting(P, T):
+        return float(t_guess)  # an object at rest (relative to the robot) arrives whenever the gripper is there
     d = np.sum((P - np.asarray(point)[None, :]) ** 2, axis=1)
     i = int(np.argmin(d))
+    near = np.flatnonzero(d <= d[i] + ARRIVE_TOL**2)
+    if len(near) * dt > REST_DWELL:  # it comes to rest there (the base stops): it has arrived when it gets there
+        return float(T[near[0]])
     if 0 < i < len(T) - 1:  # parabolic refinement of the squared distance (exact for a straight pass)
         a, b, c = d[i - 1], d[i], d[i + 1]
         den = a - 2 * b + c

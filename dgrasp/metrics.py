@@ -186,11 +186,16 @@ class Recorder:
         decision's geometry; a re-plan's commitment moves the intercept whose prediction error is measured."""
         first = self.committed is None
         self.committed = decision
-        self.predicted_at_intercept = np.asarray(decision.predict(np.array([decision.t])))[0]
+        offset = self.world.base.offset  # the controller's points are in its base's frame (dgrasp.predict.frame)
+
+        def predict(ts):
+            return np.asarray(decision.predict(ts)) + offset(np.asarray(ts, dtype=float))
+
+        self.predicted_at_intercept = predict(np.array([decision.t]))[0]
         self.actual_at_intercept = None
         if first:
             ahead = decision.now + np.array(HORIZONS)
-            predicted = np.asarray(decision.predict(ahead))
+            predicted = predict(ahead)
             truth = self.world.path.position(ahead)
             for h, err in zip(HORIZONS, np.linalg.norm(predicted - truth, axis=1), strict=True):
                 self.horizon_errors[f"pred_err_h{round(h * 100):03d}"] = float(err)
@@ -201,15 +206,18 @@ class Recorder:
             self.example.append(("replan", decision.now, float(x), float(y), True))
         ts = np.arange(decision.now, decision.now + 3.0, 0.02)
         kind = "prediction" if first else "replan_prediction"
-        self.example += [(kind, t, x, y, "") for t, (x, y) in zip(ts, decision.predict(ts), strict=True)]
+        self.example += [(kind, t, x, y, "") for t, (x, y) in zip(ts, predict(ts), strict=True)]
         if first:
-            self.example += [("candidate", t, x, y, feasible) for t, x, y, feasible in decision.candidates]
-        self.example.append(("chosen", decision.t, decision.xy[0], decision.xy[1], True))
+            self.example += [
+                ("candidate", t, *(np.array([x, y]) + offset(t)).tolist(), ok) for t, x, y, ok in decision.candidates
+            ]
+        self.example.append(("chosen", decision.t, *(np.asarray(decision.xy) + offset(decision.t)).tolist(), True))
 
     def _closed(self, decision: Closed) -> None:
         """Where the object is, relative to the grasp point, when the fingers reach its width (m): along the path
         (positive: past the point) and across it."""
-        pos = self.world.object_state().position[:2] - np.asarray(decision.point)
+        point = np.asarray(decision.point) + self.world.base.offset(self.world.t)  # from the base's frame
+        pos = self.world.object_state().position[:2] - point
         along = np.array([np.cos(decision.heading), np.sin(decision.heading)])
         self.close_offset = float(pos @ along)
         self.lateral_error = float(abs(pos[0] * -along[1] + pos[1] * along[0]))

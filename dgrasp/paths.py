@@ -234,6 +234,30 @@ class CircularPath(Path):
         return self.direction * np.stack([-np.sin(a), np.cos(a)], axis=-1)
 
 
+class StaticPath(Path):
+    """An object at rest at `position` (x, y) (m); its heading is +x (the way it is laid down)."""
+
+    def __init__(self, position, profile: SpeedProfile, offset: float = 0.0):
+        super().__init__(profile, offset)
+        self.rest = np.asarray(position, dtype=float)
+
+    def point(self, s):
+        s = np.asarray(s, dtype=float)
+        return np.broadcast_to(self.rest, (*s.shape, 2)).copy()
+
+    def tangent(self, s):
+        s = np.asarray(s, dtype=float)
+        return np.broadcast_to(np.array([1.0, 0.0]), (*s.shape, 2)).copy()
+
+
+def static_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0) -> StaticPath:
+    """The resting object of a `static` path: at path.position, moved within ±path.spread on x then y by `rng`."""
+    position = np.asarray(spec_path.position, dtype=float)
+    if spec_path.spread > 0 and rng is not None:
+        position = position + rng.uniform(-spec_path.spread, spec_path.spread, 2)
+    return StaticPath(position, SpeedProfile(0.0, spec_path.ramp), offset)
+
+
 def path_omega(spec_path) -> float:
     """The angular frequency of a configured path (rad/s): speed/radius, 2π·frequency, or 0 for a line."""
     if spec_path.type == "circular":
@@ -251,6 +275,8 @@ def from_spec(spec_path, offset: float = 0.0, rng: np.random.Generator | None = 
     profile stays at its nominal speed. `base` is the robot base (x, y) in the table frame, for path.pose.
     """
     kind = spec_path.type
+    if kind == "static":
+        return static_path(spec_path, rng, offset)
     pose = belt_pose(spec_path, rng, base) if kind in ("linear", "sinusoidal") else None
     shape = spec_path.profile
     run = None if shape.type == "constant" else make_profile(shape, spec_path.speed, rng)

@@ -130,6 +130,22 @@ STUDIES = (
 )
 STUDIES += object_studies()
 
+# The mobile base (issue 22): the paper's static test with a fixed base (80 trials, as its results80.csv), the base
+# approaching a resting cube at 0.1 m/s (mobile.yaml) and 0.05 m/s, each against "drive, stop, then grasp"
+# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way.
+ROBOTS = "robot=panda,fetch"
+WAIT = "base.wait=false,true"
+SLOW_APPROACH = ("base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5")
+BELT_SAME = ("base.velocity=[0,-0.1]", "base.start=[0,0.2]", "base.stop_at=5")
+BELT_OPPOSITE = ("base.velocity=[0,0.1]", "base.start=[0,-0.2]", "base.stop_at=5")
+STUDIES += (
+    Study("static.yaml", "mobile/static", (CONTROLLERS,), (), 80),
+    Study("mobile.yaml", "mobile/approach-0.1", (ROBOTS, WAIT, CONTROLLERS)),
+    Study("mobile.yaml", "mobile/approach-0.05", (WAIT, CONTROLLERS), SLOW_APPROACH, 10),
+    Study("paper.yaml", "mobile/belt-same", (CONTROLLERS,), BELT_SAME),
+    Study("paper.yaml", "mobile/belt-opposite", (CONTROLLERS,), BELT_OPPOSITE),
+)
+
 
 FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower bound of 0.992
 

@@ -57,6 +57,9 @@ SETTINGS = {
     "linear-fetch": ("paper.yaml", ["robot=fetch", "path.speed=0.2"]),  # the object rides off the table
     "camera-linear-panda": ("linear.yaml", ["path.speed=0.3", "observer.type=camera", "observer.noise_std=0"]),
     "track-linear-panda": ("linear.yaml", ["path.speed=0.5", "controller.type=track"]),  # the velocity layer too
+    # A resting object placed per trial, and an arm on a driving base (its constraint's pivot restarts too).
+    "static-panda": ("static.yaml", []),
+    "mobile-track-panda": ("mobile.yaml", ["controller.type=track"]),
     # Profiles and poses drawn per trial: the reused world takes trial 1's draws, not those it was built with.
     "random-profile-panda": ("random_speed.yaml", ["predictor.detector=cusum"]),
     "posed-step-track-panda": (

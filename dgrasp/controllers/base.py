@@ -125,6 +125,8 @@ class Controller(ABC):
         self.phase = Phase.RAMP
         self.outcome: Outcome | None = None
         self.report: Callable[[Decision], None] = lambda decision: None  # the recorder's, set by the trial
+        # when planning may start (s): at the first observation, or (base.wait) once the base is at rest
+        self.start_at = max(0.0, spec.base.stop_at) if spec.base.wait and spec.base.stop_at is not None else 0.0
 
     @abstractmethod
     def reset(self, robot: Robot, first: StepResult) -> Command | Sequence[Command] | None:
@@ -153,6 +155,12 @@ class Controller(ABC):
         self.t_gripper = gripper_close_time(g.max_opening, width, g.velocity)
         self.yaws = None if self.grasp.symmetric else YawOffset(self.grasp.yaw_offset)
         return True
+
+    def observe_path(self, step: StepResult) -> None:
+        """Absorb a step's observations into `self.predictor` (a RobotFrame) and the yaw estimator."""
+        for obs in step.observations:
+            self.predictor.observe(obs)
+        self.observe_yaws(step)
 
     def observe_yaws(self, step: StepResult) -> None:
         if self.yaws is not None:

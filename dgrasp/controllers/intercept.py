@@ -20,6 +20,7 @@ from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, InterceptPlanner
 from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
+from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
@@ -34,7 +35,7 @@ class InterceptController(Controller):
 
     def __init__(self, spec):
         super().__init__(spec)
-        self.predictor = predictor_for(spec)
+        self.predictor = in_robot_frame(predictor_for(spec), spec)
         self.plan: InterceptPlan | None = None  # committed
         self.pending: InterceptPlan | None = None  # planned, being thought about
         self.observed = 0
@@ -74,9 +75,7 @@ class InterceptController(Controller):
         return self.act(first)
 
     def observe(self, step: StepResult) -> None:
-        for obs in step.observations:
-            self.predictor.update(obs.t, obs.x, obs.y)
-        self.observe_yaws(step)
+        self.observe_path(step)
 
     def act(self, step: StepResult):
         """Run the state machine at the step's time until a state needs the world to move on."""
@@ -112,8 +111,8 @@ class InterceptController(Controller):
         refiner = self.refiner
         return {
             "t_intercept": c.t if c else nan,
-            "intercept_x": c.xy[0] if c else nan,
-            "intercept_y": c.xy[1] if c else nan,
+            "intercept_x": self.predictor.to_world(c.xy, c.t)[0] if c else nan,
+            "intercept_y": self.predictor.to_world(c.xy, c.t)[1] if c else nan,
             "plan_wall_s": self.plan_wall,
             "observations": self.predictor.n,
             "t_converged": float(self.t_converged),
@@ -136,7 +135,7 @@ class InterceptController(Controller):
         return t < self.until - EPS
 
     def _ramp(self, t: float, out: list) -> bool:
-        if t < -EPS:
+        if t < self.start_at - EPS:
             return True
         self.phase = Phase.OBSERVING
         return True
@@ -320,8 +319,8 @@ class InterceptController(Controller):
         grasp = self.grasp
         half = (spec.object.size / 2,) * 2 if grasp.symmetric else tuple(grasp.half)
 
-        def in_workspace(points: np.ndarray) -> np.ndarray:
-            x, y = points[:, 0], points[:, 1]
+        def in_workspace(points: np.ndarray, times: np.ndarray) -> np.ndarray:
+            x, y = self.predictor.to_world(points, times).T
             return (x > x0 + margin) & (x < x1 - margin) & (y > y0 + margin) & (y < y1 - margin)
 
         return InterceptPlanner(
@@ -336,6 +335,7 @@ class InterceptController(Controller):
             reach=self._reach,
             compute=robot.ledger,
             in_workspace=in_workspace,
+            headings=self.predictor.headings,
             object_half=half,
             opening=spec.gripper.max_opening,
             finger=robot.finger_footprint,

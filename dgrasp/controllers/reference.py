@@ -38,11 +38,18 @@ class ObjectMotion:
     heading_rate: float
 
 
-def object_motion(predict: Callable[[np.ndarray], np.ndarray], t: float) -> ObjectMotion:
-    """The predicted object's state at trial time t (s), from `predict(ts) -> (N, 2)`."""
-    p = np.asarray(predict(np.array([t - DIFF_DT, t, t + DIFF_DT])), dtype=float)
-    v0, v1 = (p[1] - p[0]) / DIFF_DT, (p[2] - p[1]) / DIFF_DT
+def object_motion(predict: Callable[[np.ndarray], np.ndarray], t: float, headings=None) -> ObjectMotion:
+    """The predicted object's state at trial time t (s), from `predict(ts) -> (N, 2)`; the heading and its rate
+    from `headings(ts)` when given (a RobotFrame's: the object's own heading, not that of its motion relative to a
+    moving base), else from the predicted motion."""
+    ts = np.array([t - DIFF_DT, t, t + DIFF_DT])
+    p = np.asarray(predict(ts), dtype=float)
     velocity = (p[2] - p[0]) / (2 * DIFF_DT)
+    if headings is not None:
+        h = np.asarray(headings(ts), dtype=float)
+        rate = math.remainder(float(h[2] - h[0]), 2 * math.pi) / (2 * DIFF_DT)
+        return ObjectMotion(p[1], velocity, float(h[1]), rate)
+    v0, v1 = (p[1] - p[0]) / DIFF_DT, (p[2] - p[1]) / DIFF_DT
     h0, h1 = math.atan2(v0[1], v0[0]), math.atan2(v1[1], v1[0])
     rate = math.remainder(h1 - h0, 2 * math.pi) / DIFF_DT if min(np.hypot(*v0), np.hypot(*v1)) > 1e-6 else 0.0
     heading = math.atan2(velocity[1], velocity[0]) if np.hypot(*velocity) > 1e-6 else 0.0

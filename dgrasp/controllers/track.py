@@ -30,6 +30,7 @@ from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripp
 from dgrasp.motion import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.change import make_detector
+from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
 
 SETTLE = 0.1  # s after the fingers reach the object's width before the lift
@@ -69,7 +70,7 @@ class TrackController(Controller):
     def __init__(self, spec):
         super().__init__(spec)
         self.cfg = spec.controller.track
-        self.predictor = track_predictor(spec)
+        self.predictor = in_robot_frame(track_predictor(spec), spec)
         self.offset = 0.0  # grasp yaw minus predicted heading (rad), re-estimated after new observations
         self._offset_at = -1  # predictor.n of that estimate
         self.t_converged = math.nan
@@ -102,9 +103,7 @@ class TrackController(Controller):
         return self.act(first)
 
     def observe(self, step: StepResult) -> None:
-        for obs in step.observations:
-            self.predictor.update(obs.t, obs.x, obs.y)
-        self.observe_yaws(step)
+        self.observe_path(step)
 
     def act(self, step: StepResult):
         out: list = []
@@ -157,7 +156,7 @@ class TrackController(Controller):
     # -- phases (True: step the world; False: the next phase runs now) ----------------------------------------
 
     def _ramp(self, t: float, out: list) -> bool:
-        if t >= -EPS:
+        if t >= self.start_at - EPS:
             self.phase = Phase.OBSERVING
         return True
 
@@ -200,7 +199,7 @@ class TrackController(Controller):
         while t_m <= t + cfg.meet_horizon:
             target = self._target(t_m, self.height.approach, 0.0)
             self.candidates += 1
-            if self._in_workspace(target.xyz):
+            if self._in_workspace(target.xyz, t_m):
                 duration, plan, why = servo.time_to(target)
                 later = self._target(t_m + window, self.height.grasp, 0.0)
                 followable = servo.goal_ratio <= FOLLOWABLE
@@ -253,7 +252,7 @@ class TrackController(Controller):
             return True
         self.next_tick = t + self.tick_s
         target = self._target(t, *self.height.at(t))
-        if not self._in_workspace(target.xyz):
+        if not self._in_workspace(target.xyz, t):
             self.finish(Failure.LOST_TRACK, f"the object leaves the workspace at t = {t:.3f} s")
             return True
         position, quaternion = self.robot.forward(self.robot.joint_positions())
@@ -304,13 +303,15 @@ class TrackController(Controller):
         if self.carry is not None:
             xy, v = self.carry.at(t)
             return Target(np.array([*xy, z]), np.array([*v, vz]), self.carry.yaw, 0.0)
-        m = object_motion(self.predictor.predict, t)
+        m = object_motion(self.predictor.predict, t, self.predictor.headings)
         if self.yaws is not None and self._offset_at != self.predictor.n:  # new observations: a new estimate
             self.offset, self._offset_at = self.yaw_offset(self.predictor.predict), self.predictor.n
         yaw = nearest_equivalent(m.heading + self.offset, self.yaw, self.period)
         return Target(np.array([*m.xy, z]), np.array([*m.velocity, vz]), yaw, m.heading_rate)
 
-    def _in_workspace(self, xyz: np.ndarray) -> bool:
+    def _in_workspace(self, xyz: np.ndarray, t: float) -> bool:
+        """Whether the grasp frame's target at t (robot frame) lies over the table, object margin inside."""
         (x0, x1), (y0, y1) = self.spec.scene.table_x, self.spec.scene.table_y
         m = self.spec.object.footprint
-        return bool(x0 + m < xyz[0] < x1 - m and y0 + m < xyz[1] < y1 - m)
+        x, y = self.predictor.to_world(xyz[:2], t)
+        return bool(x0 + m < x < x1 - m and y0 + m < y < y1 - m)

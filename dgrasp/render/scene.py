@@ -17,7 +17,7 @@ from dgrasp.trial import TrialView, run_trial
 
 SCENE_PHASES = ("descending", "waiting", "moving", "observing")  # the scene shows the first of these reached
 CAMERA_GLYPH = (255, 120, 0)  # orange
-CARRIERS = {"linear": "conveyor belt", "circular": "turntable", "sinusoidal": "carrier plate"}
+CARRIERS = {"linear": "conveyor belt", "circular": "turntable", "sinusoidal": "carrier plate", "static": "pad"}
 
 
 @dataclass

@@ -55,16 +55,24 @@ def joint_table(client: BulletClient, body: int) -> dict[str, JointInfo]:
 
 
 def load_robot(
-    client: BulletClient, model: RobotModel, visual: bool = True, collision: bool = True
+    client: BulletClient,
+    model: RobotModel,
+    visual: bool = True,
+    collision: bool = True,
+    base_offset=(0.0, 0.0),
+    floating: bool = False,
 ) -> tuple[int, dict[str, JointInfo], dict[str, int]]:
-    """Load the robot's URDF with a fixed base; return (body, joints by name, link index by name).
+    """Load the robot's URDF at its base position plus `base_offset` (dx, dy) (m), with a fixed base (or, `floating`,
+    a free one for dgrasp.sim.platform to drive); return (body, joints by name, link index by name).
 
     Kinematic clients need neither shape: the Panda's visual meshes alone cost ~100 MB and 0.4 s per client.
     """
     flags = pb.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
     flags |= 0 if visual else pb.URDF_IGNORE_VISUAL_SHAPES
     flags |= 0 if collision else pb.URDF_IGNORE_COLLISION_SHAPES
-    body = client.loadURDF(model.urdf_path, list(model.base_xyz), useFixedBase=True, flags=flags)
+    x, y, z = model.base_xyz
+    position = [x + float(base_offset[0]), y + float(base_offset[1]), z]
+    body = client.loadURDF(model.urdf_path, position, useFixedBase=not floating, flags=flags)
     joints = joint_table(client, body)
     links = {j.link_name: j.index for j in joints.values()}
     for name, value in model.fixed_joints:
@@ -84,11 +92,13 @@ class Arm:
         visual: bool = True,
         collision: bool = True,
         dt: float | None = None,
+        base_offset=(0.0, 0.0),
+        floating: bool = False,
     ):
         """`dt`: the physics step (s) of the world that calls command() once a step; with it, a trajectory is
-        sampled for all its steps at once (Trapezoid.sample_series)."""
+        sampled for all its steps at once (Trapezoid.sample_series). `base_offset`, `floating`: see load_robot."""
         self.client, self.model, self.dt = client, model, dt
-        self.body, self.joints, self.links = load_robot(client, model, visual=visual, collision=collision)
+        self.body, self.joints, self.links = load_robot(client, model, visual, collision, base_offset, floating)
         self.arm = [self.joints[n].index for n in model.arm_joints]
         self.fingers = [self.joints[n].index for n in model.finger_joints]
         self.ee = self.links[model.ee_link]

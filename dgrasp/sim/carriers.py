@@ -2,7 +2,8 @@
 
 A linear belt is a static box held at its home pose whose base velocity is the belt's surface velocity; a circle
 is a static turntable that really rotates; a sinusoid is a static carrier plate moved along the path with its
-velocity set, so friction carries the object. Nothing writes the object's pose or velocity.
+velocity set, so friction carries the object; a resting object (path.type static) lies on a fixed pad. Nothing
+writes the object's pose or velocity.
 """
 
 from __future__ import annotations
@@ -15,9 +16,7 @@ import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
 from dgrasp import paths
-
-PLATE_MARGIN = 0.05  # carrier plate half-size beyond the object's half-size (m)
-TURNTABLE_MARGIN = 0.08  # turntable radius beyond the circle radius (m)
+from dgrasp.spec.paths import PLATE_MARGIN, TURNTABLE_MARGIN
 
 
 class Carrier(ABC):
@@ -150,7 +149,28 @@ class Turntable(Carrier):
         self.client.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, omega])
 
 
-CARRIERS: dict[str, type[Carrier]] = {"linear": LinearBelt, "circular": Turntable, "sinusoidal": CarrierPlate}
+class Pad(Carrier):
+    """A static pad under a resting object (path.type static): a square at the belt's height around path.position,
+    PLATE_MARGIN beyond the object and the spread of its placement. It never moves."""
+
+    def __init__(self, client: BulletClient, path: paths.StaticPath, spec, dt: float):
+        self.client, self.path = client, path
+        h = spec.scene.belt_height
+        half = spec.object.footprint / 2 + PLATE_MARGIN + spec.path.spread
+        x, y = spec.path.position
+        self.body = box(client, [half, half, h / 2], [float(x), float(y), h / 2], mass=0.0, color=(0.3, 0.3, 0.35, 1))
+        client.changeDynamics(self.body, -1, lateralFriction=1.0)
+
+    def update(self, t: float) -> None:
+        pass
+
+
+CARRIERS: dict[str, type[Carrier]] = {
+    "linear": LinearBelt,
+    "circular": Turntable,
+    "sinusoidal": CarrierPlate,
+    "static": Pad,
+}
 
 
 def make_carrier(client: BulletClient, path: paths.Path, spec, dt: float) -> Carrier:

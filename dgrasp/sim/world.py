@@ -14,9 +14,11 @@ import numpy as np
 
 from dgrasp import paths
 from dgrasp.grasp import Grasp, quaternion_matrix, start_yaw
+from dgrasp.odometry import base_motion
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.carriers import box, make_carrier
 from dgrasp.sim.objects import OBJECTS, built_orientation, object_grasp, rest_pose
+from dgrasp.sim.platform import Platform
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
 from dgrasp.spec.paths import ROBOT_BASE_XY
@@ -88,18 +90,26 @@ class World:
             color=(0.75, 0.6, 0.45, 1),
         )
         self.path = paths.from_spec(spec.path, start_offset, self.path_rng, ROBOT_BASE_XY[spec.robot])
-        self.t = self.path.profile.start_time
+        self.base = base_motion(spec)
+        self.t = self._start_time()
         self.carrier = make_carrier(c, self.path, spec, self.dt)
         self.surface_z = spec.scene.belt_height
         self.grasp = object_grasp(spec)
         self.rest_quat, self.rest_z = rest_pose(spec.object)
         self.object = self._place_object() if self.with_object else None
         self.model = robot_model(spec.robot, spec.arm.torso_height)
+        a = spec.arm
+        offset, floating = self.base.offset(self.t), self.base.moves
         self.arm = Arm(
-            c, self.model, spec.arm.velocity_scale, spec.arm.acceleration_scale, visual=self.visual, dt=self.dt
+            c, self.model, a.velocity_scale, a.acceleration_scale, self.visual, True, self.dt, offset, floating
         )
+        self.platform = Platform(c, self.arm.body, self.base, self.t, self.dt) if floating else None
         c.setCollisionFilterPair(self.arm.body, self.table, -1, -1, 0)
         self._built = c.saveState()  # what restart() restores
+
+    def _start_time(self) -> float:
+        """The world's first instant (s): the carrier's ramp starts, or the base leaves rest, whichever is first."""
+        return min(self.path.profile.start_time, self.base.start_time)
 
     def _object_start(self) -> tuple[list[float], tuple]:
         """The object's pose at the path's start: position on the carrier (m) and quaternion (its rest pose)."""
@@ -136,8 +146,10 @@ class World:
         self.client.restoreState(self._built)
         self.spec, self.path_rng = spec, path_rng
         self.path = paths.from_spec(spec.path, start_offset, path_rng, ROBOT_BASE_XY[spec.robot])
-        self.t = self.path.profile.start_time
+        self.t = self._start_time()
         self.carrier.restart(self.path)
+        if self.platform is not None:
+            self.platform.restart(self.t)
         self.arm.clear()
         self.grasp = object_grasp(spec)  # the gripper, which the grasp depends on, may differ
         if self.object is not None:
@@ -161,8 +173,11 @@ class World:
         """Advance n physics steps: carrier and arm targets for each step, then the step itself. `physics_s` adds up
         the wall time (s) of the steps themselves (stepSimulation): the physics limit of what runs here."""
         clock, physics = time.perf_counter, 0.0
+        platform = self.platform
         for _ in range(n):
             self.carrier.update(self.t)
+            if platform is not None:
+                platform.update(self.t)
             self.arm.command(self.t + self.dt)
             start = clock()
             self.client.stepSimulation()

@@ -15,6 +15,8 @@ from dgrasp.spec.types import NonNeg, Num, Pair, Pos, Section
 ROBOT_BASE_XY = {"panda": (0.2, 0.0), "fetch": (0.17, 0.0)}
 
 NumOrRange = Num | tuple[Num, Num]
+PLATE_MARGIN = 0.05  # a carrier plate's or pad's half-size beyond the object's half-size (m)
+TURNTABLE_MARGIN = 0.08  # turntable radius beyond the circle radius (m)
 
 
 class PoseSpec(Section):
@@ -118,9 +120,38 @@ class CircularPathSpec(_PathBase):
     )
 
 
-PathSpec = Annotated[LinearPathSpec | SinusoidalPathSpec | CircularPathSpec, Field(discriminator="type")]
+class StaticPathSpec(Section):
+    """An object at rest on a fixed pad: the paper's static grasp test, and the resting object a moving base drives
+    up to. It has no speed (0 m/s) and no profile."""
 
-PATH_MODELS = {"linear": LinearPathSpec, "sinusoidal": SinusoidalPathSpec, "circular": CircularPathSpec}
+    type: Literal["static"] = "static"
+    position: Pair = Field((0.6, 0.0), description="Where the object rests, (x, y) in the table frame (m).")
+    spread: Annotated[Num, Field(ge=0, le=0.2)] = Field(
+        0.0,
+        description="Half-width of the square around `position` in which each trial places the object, drawn "
+        "uniformly (m); 0: always at `position`.",
+    )
+    ramp: NonNeg = Field(0.5, description="Time the object rests on its pad before observation starts (s).")
+
+    @property
+    def speed(self) -> float:
+        return 0.0
+
+    @property
+    def profile(self) -> ConstantProfile:
+        return ConstantProfile()
+
+
+PathSpec = Annotated[
+    LinearPathSpec | SinusoidalPathSpec | CircularPathSpec | StaticPathSpec, Field(discriminator="type")
+]
+
+PATH_MODELS = {
+    "linear": LinearPathSpec,
+    "sinusoidal": SinusoidalPathSpec,
+    "circular": CircularPathSpec,
+    "static": StaticPathSpec,
+}
 
 
 def path_extent(path, size: float, base=(0.0, 0.0)):
@@ -133,6 +164,11 @@ def path_extent(path, size: float, base=(0.0, 0.0)):
         r = path.radius + h
         yield "path.center", "x", (cx - r, cx + r)
         yield "path.center", "y", (cy - r, cy + r)
+        return
+    if path.type == "static":
+        (px, py), r = path.position, path.spread + h
+        yield "path.position", "x", (px - r, px + r)
+        yield "path.position", "y", (py - r, py + r)
         return
     amp = path.amplitude if path.type == "sinusoidal" else 0.0
     if path.angle is None and path.pose is None:

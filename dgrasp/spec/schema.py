@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
+from dgrasp.spec.mobile import BaseSpec, base_problem
 from dgrasp.spec.objects import ObjectSpec
 from dgrasp.spec.paths import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.types import Int, Num, Pair, Section
@@ -342,6 +343,7 @@ class ExperimentSpec(Section):
     controller: ControllerSpec = ControllerSpec()
     gripper: GripperSpec = GripperSpec()
     evaluate: EvaluateSpec = EvaluateSpec()
+    base: BaseSpec = BaseSpec()
 
     @model_validator(mode="before")
     @classmethod
@@ -371,6 +373,9 @@ class ExperimentSpec(Section):
         if not (limits["x"][0] <= px <= limits["x"][1] and limits["y"][0] <= py <= limits["y"][1]):
             raise ValueError("arm.pregrasp: must lie over the table")
         self._change_in_budget()
+        problem = base_problem(self)
+        if problem is not None:
+            raise ValueError(problem)
         turned = getattr(self.path, "turned", False)
         plane = self.planner.tpose_grid == "plane" or (self.planner.tpose_grid == "auto" and turned)
         if plane and self.planner.tpose_table != "auto":
