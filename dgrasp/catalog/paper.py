@@ -62,6 +62,7 @@ SWEEP_TEXT = (
     f"{PAPER_SWEEP_Y[0]:g} to {PAPER_SWEEP_Y[1]:g} m"
 )
 MISSING = object()
+PAPER_BASE = [0.0, 0.0]  # base.velocity (m/s) and base.start (m): the paper's base stands still
 
 
 def lookup(spec: Mapping[str, Any] | None, key: str, values: Mapping[str, Any] | None = None) -> Any:
@@ -134,6 +135,9 @@ def layout_differences(spec: Mapping[str, Any] | None, values: Mapping[str, Any]
         _check("path start y", start_y(spec, values), PAPER_START_Y, out)
     _check("arm.hover", lookup(spec, "arm.hover", values), PAPER_HOVER, out)
     _check("arm.pregrasp", lookup(spec, "arm.pregrasp", values), PAPER_PREGRASP, out)
+    for key in ("base.velocity", "base.start"):  # the paper's base stands still; a spec without `base` is fixed
+        value = lookup(spec, key, values)
+        _check(key, PAPER_BASE if value is MISSING else value, PAPER_BASE, out)
     return out
 
 
