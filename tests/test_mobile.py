@@ -16,7 +16,7 @@ from dgrasp.odometry import BaseMotion
 from dgrasp.paths import from_spec
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.frame import RobotFrame
-from dgrasp.spec import ExperimentSpec, SpecError, load_spec
+from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial import run_trial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,24 +37,6 @@ def test_base_odometry_integrates_its_velocity_and_keeps_its_acceleration_limit(
     if stop_at is not None:
         assert np.allclose(velocity[t >= stop_at], 0.0)
         assert np.allclose(offset[t >= stop_at], offset[-1])
-
-
-@pytest.mark.parametrize(
-    ("text", "key", "fragment"),
-    [
-        ("path: {type: static}\nbase: {velocity: [0.1, 0.0], start: [-0.2, 0.0]}", "base.velocity", "carrier"),
-        ("path: {type: static}\nbase: {start: [0.3, 0.0]}", "base.start", "carrier"),
-        ("base: {velocity: [0.0, 0.1]}", "base.velocity", "leave the scene"),
-        ("base: {velocity: [0.2, 0.0], stop_at: 0.1}", "base.stop_at", "braking"),
-        ("base: {velocity: [0.0, 0.1], wait: true}", "base.wait", "must stop"),
-        ("base: {velocity: [0.0, 0.1], stop_at: 2}\npath: {pose: {distance: 0.5}}", "base.velocity", "path.pose"),
-    ],
-)
-def test_a_base_that_cannot_be_driven_is_refused_naming_the_key(write_spec, text, key, fragment):
-    with pytest.raises(SpecError) as info:
-        load_spec(write_spec(text))
-    assert (info.value.key, fragment in info.value.message) == (key, True), str(info.value)
-    assert "\n" not in str(info.value)
 
 
 def test_the_cli_refuses_a_colliding_base_in_one_line_and_writes_nothing(tmp_path):

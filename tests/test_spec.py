@@ -91,6 +91,13 @@ def test_bad_values_name_the_file_and_key(write_spec, text, key, fragment):
         ("path: {angle: 30, start_y: 0.1}", "path.start_y", "start_distance upstream"),
         ("path: {pose: {distance: [0.7, 0.3]}}", "path.pose.distance", "low <= high"),
         ("path: {pose: {distance: 0.5, angle: 90}, start_distance: 1}", "path.pose", "outside the table"),
+        # a base that cannot be driven (issue 22)
+        ("path: {type: static}\nbase: {velocity: [0.1, 0.0], start: [-0.2, 0.0]}", "base.velocity", "carrier"),
+        ("path: {type: static}\nbase: {start: [0.3, 0.0]}", "base.start", "carrier"),
+        ("base: {velocity: [0.0, 0.1]}", "base.velocity", "leave the scene"),
+        ("base: {velocity: [0.2, 0.0], stop_at: 0.1}", "base.stop_at", "braking"),
+        ("base: {velocity: [0.0, 0.1], wait: true}", "base.wait", "must stop"),
+        ("base: {velocity: [0.0, 0.1], stop_at: 2}\npath: {pose: {distance: 0.5}}", "base.velocity", "path.pose"),
     ],
 )
 def test_bad_profiles_and_placements_name_the_key(write_spec, text, key, fragment):

@@ -29,7 +29,8 @@ class RobotFrame:
     predictor's. `own_headings`: headings from the table-frame motion and observed yaw (see the module)."""
 
     def __init__(self, predictor, base: BaseMotion = STILL, own_headings: bool = False):
-        self.__dict__.update(inner=predictor, base=base, own_headings=own_headings, yaw=math.nan)
+        still = not base.moves and base.start == (0.0, 0.0)  # then predictions are the predictor's own
+        self.__dict__.update(inner=predictor, base=base, own_headings=own_headings, yaw=math.nan, still=still)
 
     def __getattr__(self, name: str):
         return getattr(self.inner, name)
@@ -46,7 +47,7 @@ class RobotFrame:
     def predict(self, ts) -> np.ndarray:
         """The object's predicted position relative to the base's home-translated frame at times ts (m), (N, 2)."""
         P = self.inner.predict(ts)
-        if not self.base.moves and self.base.start == (0.0, 0.0):
+        if self.still:
             return P
         return P - self.base.offset(np.asarray(ts, dtype=float))
 

@@ -101,7 +101,14 @@ class World:
         a = spec.arm
         offset, floating = self.base.offset(self.t), self.base.moves
         self.arm = Arm(
-            c, self.model, a.velocity_scale, a.acceleration_scale, self.visual, True, self.dt, offset, floating
+            c,
+            self.model,
+            a.velocity_scale,
+            a.acceleration_scale,
+            visual=self.visual,
+            dt=self.dt,
+            base_offset=offset,
+            floating=floating,
         )
         self.platform = Platform(c, self.arm.body, self.base, self.t, self.dt) if floating else None
         c.setCollisionFilterPair(self.arm.body, self.table, -1, -1, 0)
