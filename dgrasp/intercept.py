@@ -43,6 +43,7 @@ class Candidate:
     t_pose: float = float("nan")
     time_left: float = float("nan")
     reason: str = "not tried"
+    heading: float = float("nan")  # the object's predicted heading there (rad): early or late is measured along it
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,9 @@ class InterceptPlanner:
     finger: tuple[float, float] = (0.03, 0.012)  # one finger's footprint from above: along, across the opening (m)
     t_pose_xy: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None  # t_pose(points, yaws); else t_pose(y)
     headings: Callable[[np.ndarray], np.ndarray] | None = None  # the object's heading at times T; else from P
+    yaw_period: float | None = None  # the grasp's yaw symmetry (rad; π/2 for the cube): each candidate then takes
+    # the equivalent grasp yaw nearest `reference_yaw` (the pre-grasp's), the least wrist turn
+    reference_yaw: float = -np.pi / 2
 
     def plan(self, now: float, predict: Callable[[np.ndarray], np.ndarray], spent: float = 0.0) -> InterceptPlan:
         """Plan at trial time `now` (s) from the prediction `predict(T) -> (N, 2)`; `spent` is compute already
@@ -115,23 +119,24 @@ class InterceptPlanner:
             return self._none(now, start, mark, "horizon reached")
         P = np.asarray(predict(T), dtype=float)
         headings = path_headings(P) if self.headings is None else np.asarray(self.headings(T), dtype=float)
-        table = self.t_pose_xy(P, headings) if self.t_pose_xy is not None else self.t_pose(P[:, 1])
+        yaws = self._grasp_yaws(headings)
+        table = self.t_pose_xy(P, yaws) if self.t_pose_xy is not None else self.t_pose(P[:, 1])
         tp = np.asarray(table, dtype=float) + self.bias
         arrive = now + spent + self.compute.model.expected(self.k) + tp
         usable = np.isfinite(tp) & np.isfinite(P).all(axis=1) & self.in_workspace(P, T)
         ok = usable & (T - (arrive + self.t_gripper) > self.margin)
-        picks = self._sample(T, P, headings, ok, arrive) if ok.any() else []
+        picks = self._sample(T, P, yaws, ok, arrive) if ok.any() else []
         self.compute.charge_pass(time.perf_counter() - start)
         if not ok.any():
             reason = "no point with time left" if usable.any() else "prediction never within reach"
             return self._none(now, start, mark, reason, P)
         if not picks:
             return self._none(now, start, mark, "the object would run into a finger at every point in time", P)
-        tried = [self._try(i, T, P, headings, tp, arrive) for i in picks]
+        tried = [self._try(i, T, P, yaws, tp, arrive, float(headings[i])) for i in picks]
         charged = self.compute.charged_s - mark
         final, chosen, payload = [], None, None
         for i, (c, answer) in zip(picks, tried, strict=True):
-            c = self._judge(c, i, T, P, headings, now + spent + charged)
+            c = self._judge(c, i, T, P, yaws, now + spent + charged)
             final.append(c)
             if chosen is None and c.feasible:
                 chosen, payload = c, answer.payload
@@ -148,30 +153,39 @@ class InterceptPlanner:
         charged = self.compute.charged_s - mark
         return InterceptPlan(now, None, (), charged, 0, time.perf_counter() - start, reason, predicted=predicted)
 
-    def _try(self, i: int, T, P, headings, tp, arrive) -> tuple[Candidate, Reach]:
+    def _grasp_yaws(self, headings: np.ndarray) -> np.ndarray:
+        """The grasp yaw at each timeline point (rad): heading + yaw_offset, or with `yaw_period` its equivalent
+        nearest `reference_yaw`."""
+        yaws = headings + self.yaw_offset
+        if self.yaw_period is None:
+            return yaws
+        p, ref = self.yaw_period, self.reference_yaw
+        return ref + np.mod(yaws - ref + p / 2, p) - p / 2
+
+    def _try(self, i: int, T, P, yaws, tp, arrive, heading: float) -> tuple[Candidate, Reach]:
         """Solve IK for timeline point i: the candidate as the reach solver sees it, and its answer."""
         xy = (float(P[i, 0]), float(P[i, 1]))
-        yaw = float(headings[i] + self.yaw_offset)
+        yaw = float(yaws[i])
         answer = self.reach(np.array(xy), yaw)
         left = float(T[i] - (arrive[i] + self.t_gripper))
-        c = Candidate(float(T[i]), xy, yaw, float(tp[i]), left, answer.feasible, answer.duration)
+        c = Candidate(float(T[i]), xy, yaw, float(tp[i]), left, answer.feasible, answer.duration, heading=heading)
         return _with(c, reason=answer.reason), answer
 
-    def _judge(self, c: Candidate, i: int, T, P, headings, ready: float) -> Candidate:
+    def _judge(self, c: Candidate, i: int, T, P, yaws, ready: float) -> Candidate:
         """A feasible candidate's time left with its planned move time, the arm ready to move at `ready` (s)."""
         if not c.feasible:
             return c
         exact_left = c.t - (ready + c.t_pose + self.t_gripper)
         if not exact_left > self.margin:
             return _with(c, feasible=False, time_left=exact_left, reason="arrives too late")
-        if self._blocked(i, T, P, headings, ready + c.t_pose):
+        if self._blocked(i, T, P, yaws, ready + c.t_pose):
             return _with(c, feasible=False, time_left=exact_left, reason="the object would run into a finger")
         return _with(c, time_left=exact_left, reason="")
 
-    def _blocked(self, i: int, T: np.ndarray, P: np.ndarray, headings: np.ndarray, arrive: float) -> bool:
+    def _blocked(self, i: int, T: np.ndarray, P: np.ndarray, yaws: np.ndarray, arrive: float) -> bool:
         """Whether the object, on its way to point i, would run into a finger of the open, waiting gripper.
 
-        The fingers wait at the point, at the grasp yaw there (heading + yaw_offset), from `arrive` (the arm's
+        The fingers wait at the point, at the grasp yaw there (`yaws`, _grasp_yaws), from `arrive` (the arm's
         arrival, s) minus FINGER_LEAD; the object is a rectangle of half-extents `object_half` turning with its
         heading (the cube's faces repeat every 90°). Separating-axis test of the oriented rectangles at every
         timeline step of that window.
@@ -181,20 +195,22 @@ class InterceptPlanner:
         window = (T >= arrive - FINGER_LEAD) & (T <= T[i])
         if not window.any():
             return False
-        h = headings[i] + self.yaw_offset
+        h = yaws[i]
         n = np.array([-np.sin(h), np.cos(h)])
         size = np.asarray(self.finger, dtype=float)
         offset = self.opening / 2 - FINGER_INSET + size[1] / 2
         fingers = [(P[i] + side * offset * n, size / 2) for side in (-1.0, 1.0)]
         half = np.asarray(self.object_half, dtype=float)
         for centre, extent in fingers:
-            if _overlap(P[window], headings[window] + self.yaw_offset, half, centre, h, extent).any():
+            if _overlap(P[window], yaws[window], half, centre, h, extent).any():
                 return True
         return False
 
-    def _sample(self, T, P, headings, ok, arrive) -> list[int]:
+    def _sample(self, T, P, yaws, ok, arrive) -> list[int]:
         """Indices of up to k usable points: the earliest the object can reach without running into the waiting
-        fingers, then every `spacing` metres of path (of time at REST_SPACING for an object at rest)."""
+        fingers, then every `spacing` metres of path (of time at REST_SPACING for an object at rest). With
+        `yaw_period`, a point whose grasp yaw the object would run into takes the other equivalent yaw (a quarter
+        turn for the cube) if that one is clear: `yaws` is updated in place."""
         steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
         # where the object rests (relative to the robot), candidates are spaced in time as if it moved at REST_SPACING
         steps = np.where(steps < RESTING * np.diff(T), REST_SPACING * np.diff(T), steps)
@@ -205,9 +221,22 @@ class InterceptPlanner:
                 break
             if picks and along[i] - along[picks[-1]] < self.spacing - 1e-12:
                 continue
-            if not self._blocked(int(i), T, P, headings, arrive[i] - TABLE_SLACK):
-                picks.append(int(i))
+            first = float(yaws[i])
+            for yaw in self._equivalents(first):
+                yaws[i] = yaw
+                if not self._blocked(int(i), T, P, yaws, arrive[i] - TABLE_SLACK):
+                    picks.append(int(i))
+                    break
+            else:
+                yaws[i] = first
         return picks
+
+    def _equivalents(self, yaw: float) -> tuple[float, ...]:
+        """The distinct grasp yaws to try at a point, the nearest the reference first (a parallel gripper's yaw and
+        the yaw half a turn away are one grasp, and IK tries both)."""
+        if self.yaw_period is None or self.yaw_period >= np.pi:
+            return (yaw,)
+        return tuple(yaw + k * self.yaw_period for k in range(round(np.pi / self.yaw_period)))
 
 
 FINGER_INSET = 0.004  # the fingers' inner faces may be this much inside opening/2 (m)

@@ -159,3 +159,23 @@ def test_a_straight_approach_passes_between_the_fingers_and_a_crossing_one_is_bl
     # a path that swings across the corridor just before the point runs into a finger
     swing = straight + np.stack([0.3 * np.clip(2.0 - T, 0, None) ** 2, np.zeros_like(T)], axis=-1)
     assert p._blocked(200, T, swing, path_headings(swing), arrive=1.5)
+
+
+def test_a_cube_takes_the_quarter_turn_nearest_the_pregrasp_unless_the_object_would_run_into_it():
+    """With yaw_period π/2 a cube's candidate takes the grasp yaw nearest the pre-grasp's −π/2 (the least wrist
+    turn); an object that arrives across that yaw (here along −x) gets the other quarter turn instead."""
+    calls = []
+
+    def reach(xy, yaw):
+        calls.append(yaw)
+        return charged(reach, True, 1.0)
+
+    p = planner(reach, k=1)
+    p.object_half, p.opening, p.yaw_period, p.reference_yaw = (0.025, 0.025), 0.08, np.pi / 2, -np.pi / 2
+    p.headings = lambda T: np.full(np.shape(T), 0.1)  # the cube's faces, 0.1 rad off the table axes
+    plan = p.plan(0.0, line)  # the object comes along −y: the yaw nearest −π/2 lets it between the fingers
+    assert plan.chosen is not None and calls[-1] == pytest.approx(0.1 - np.pi / 2)
+    across = lambda ts: np.stack([0.9 - 0.1 * np.asarray(ts, dtype=float), np.zeros(np.shape(ts))], axis=-1)  # noqa: E731
+    plan = p.plan(0.0, across)
+    assert plan.chosen is not None and calls[-1] == pytest.approx(0.1)
+    assert plan.chosen.heading == pytest.approx(0.1)  # early or late is still measured along the object's heading

@@ -76,3 +76,12 @@ def test_the_tracking_controller_follows_the_same_step_and_detects_it():
     assert row.t_converged < row.t_change < row.t_intercept  # committed before the change
     assert 0 < row.t_change_detected - row.t_change < 0.1 and row.detections == 1
     assert row.replans >= 1
+
+
+def test_an_object_that_arrives_early_and_rests_at_the_point_is_waited_for():
+    """A base that brakes to rest brings the object to the grasp point early, and it stays there: no re-plan."""
+    rests = lambda ts: np.stack([np.full(np.shape(ts), 0.6), 0.45 + 0.1 * np.clip(1.0 - np.asarray(ts), 0, None)], -1)  # noqa: E731
+    seen = drift(rests, (0.6, 0.45), 2.5, ready=2.1, t_gripper=0.3, tolerance=0.011, slack=0.05)
+    assert seen.broken == "" and seen.t_arrive < 1.0
+    passing = belt(0.1, y0=0.55)  # arrives at 1.0 s too, but moves on: broken as before
+    assert "before the gripper can close" in drift(passing, (0.6, 0.45), 2.5, 2.1, 0.3, 0.011, 0.05).broken

@@ -42,6 +42,27 @@ def test_height_schedule_moves_rest_to_rest_within_its_limits():
     assert h.at(2.0 + 2.0)[0] == pytest.approx(0.065 + 0.15)
 
 
+def test_a_held_descent_resumes_where_it_was_and_reaches_the_grasp_height_that_much_later():
+    h = HeightSchedule(grasp=0.065, approach=0.145, descend_speed=0.4, lift_speed=0.5, lift_height=0.15)
+    h.t_descend = 1.0
+    z_before, done = h.at(1.1)[0], h.at_grasp_height()
+    h.held = 0.25  # the tracking controller held the descent for 0.25 s (the hand was off the object)
+    assert h.at(1.35)[0] == pytest.approx(z_before) and h.at_grasp_height() == pytest.approx(done + 0.25)
+
+
+@pytest.mark.sim
+def test_a_driving_fetch_holds_its_descent_while_off_the_cube_and_grasps_it():
+    """Trial 8 of mobile.yaml: the base brakes while the Fetch tracks and the hand falls 11 mm behind; with the
+    descent held until it is back on the cube it grasps it (without the hold its palm hit the cube)."""
+    from dgrasp.spec import load_spec
+    from dgrasp.trial import run_trial
+    from tests.conftest import EXPERIMENTS
+
+    spec = load_spec(EXPERIMENTS / "mobile.yaml", ["robot=fetch", "controller.type=track"])
+    result = run_trial(spec, 8)
+    assert result.success, result.detail
+
+
 def test_carry_brakes_to_rest_along_the_motion():
     c = Carry(1.0, np.array([0.6, 0.0]), np.array([0.0, -0.6]), 0.0, brake=3.0)
     assert c.stop == pytest.approx(1.2)

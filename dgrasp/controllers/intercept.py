@@ -15,11 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
+from dgrasp.controllers.reference import SYMMETRY
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, InterceptPlanner
 from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
+from dgrasp.motion import PREGRASP_YAW
 from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
 
@@ -281,7 +283,7 @@ class InterceptController(Controller):
             return True
         grasp = self.plan.payload
         if self.stage == "squeeze":
-            self.report(Closed(np.asarray(self.refiner.point, dtype=float), self.plan.chosen.yaw))
+            self.report(Closed(np.asarray(self.refiner.point, dtype=float), self.plan.chosen.heading))
             self.stage, self.until = "settle", t + CLOSE_SETTLE
             return False
         if self.stage == "settle":
@@ -336,6 +338,8 @@ class InterceptController(Controller):
             compute=robot.ledger,
             in_workspace=in_workspace,
             headings=self.predictor.headings,
+            yaw_period=SYMMETRY if grasp.symmetric else None,
+            reference_yaw=PREGRASP_YAW,
             object_half=half,
             opening=spec.gripper.max_opening,
             finger=robot.finger_footprint,

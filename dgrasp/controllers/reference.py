@@ -71,7 +71,7 @@ def nearest_equivalent(yaw: float, reference: float, period: float = SYMMETRY) -
 class HeightSchedule:
     """The grasp frame's height over time (m): `approach` until `t_descend`, then down to `grasp` and from `t_lift`
     up by `lift_height`, each with a trapezoidal speed profile (peak speed m/s, acceleration `accel` m/s²), so the
-    vertical motion starts and stops smoothly."""
+    vertical motion starts and stops smoothly. `held` is how long the descent has been held where it was (s)."""
 
     grasp: float
     approach: float
@@ -81,18 +81,21 @@ class HeightSchedule:
     accel: float = 3.0
     t_descend: float = math.inf
     t_lift: float = math.inf
+    held: float = 0.0
 
     def at(self, t: float) -> tuple[float, float]:
         """Height (m) and vertical speed (m/s) at trial time t."""
         if t >= self.t_lift:
             rise, speed = _trapezoid(t - self.t_lift, self.lift_height, self.lift_speed, self.accel)
             return self.grasp + rise, speed
-        drop, speed = _trapezoid(t - self.t_descend, self.approach - self.grasp, self.descend_speed, self.accel)
+        drop, speed = _trapezoid(
+            t - self.t_descend - self.held, self.approach - self.grasp, self.descend_speed, self.accel
+        )
         return self.approach - drop, -speed
 
     def at_grasp_height(self) -> float:
         """When the descent reaches the grasp height (s)."""
-        return self.t_descend + self.descent_s()
+        return self.t_descend + self.held + self.descent_s()
 
     def descent_s(self) -> float:
         """How long the descent from the approach height to the grasp height takes (s)."""

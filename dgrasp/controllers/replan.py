@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.intercept import REST_DWELL, arrival_time, resting
+from dgrasp.intercept import arrival_time, resting
 
 ARRIVAL_WINDOW = 3.0  # s: the arrival is searched this far either side of the planned time (a stop moves it far)
 ARRIVAL_DT = 0.005  # s
@@ -41,16 +41,17 @@ def lateral_tolerance(spec) -> float:
 def drift(predict, point, t_planned: float, ready: float, t_gripper: float, tolerance: float, slack: float) -> Drift:
     """Judge a committed grasp at `point` (x, y) planned for `t_planned` (s) with the prediction `predict`: broken
     when the fingers would have to start closing more than `slack` (s) before the gripper is down (`ready`, s) to
-    meet the object (unless it then rests there), or its path passes more than `tolerance` (m) beside the point.
-    (The planner chose the earliest candidate it could reach with its margin to spare, so a small shift of the
-    prediction is no reason.)"""
+    meet the object (unless it rests there until they close), or its path passes more than `tolerance` (m) beside
+    the point. (The planner chose the earliest candidate it could reach with its margin to spare, so a small shift
+    of the prediction is no reason.)"""
     point = np.asarray(point, dtype=float)
     t_arrive = arrival_time(predict, point, t_planned, ARRIVAL_WINDOW, ARRIVAL_DT)
     crossing = np.asarray(predict(np.array([t_arrive])))[0]
     miss = float(np.linalg.norm(crossing - point))
     if miss > tolerance:
         return Drift(t_arrive, crossing, f"the predicted path passes {miss * 1000:.0f} mm from the grasp point")
-    if t_arrive - t_gripper < ready - slack and not resting(predict, t_arrive + REST_DWELL, REST_DWELL):
+    waits = resting(predict, (t_arrive + ready + t_gripper) / 2, max(ready + t_gripper - t_arrive, 0.0) / 2)
+    if t_arrive - t_gripper < ready - slack and not waits:  # early, and gone again before the fingers close
         early = ready - (t_arrive - t_gripper)
         return Drift(t_arrive, crossing, f"the object would arrive {early:.2f} s before the gripper can close")
     return Drift(t_arrive, crossing)

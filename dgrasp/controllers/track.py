@@ -251,7 +251,11 @@ class TrackController(Controller):
         if self.outcome is not None or t < self.next_tick - EPS:
             return True
         self.next_tick = t + self.tick_s
-        target = self._target(t, *self.height.at(t))
+        z, vz = self.height.at(t)
+        if self._hold_descent(t):
+            self.height.held += self.tick_s
+            z, vz = self.height.at(t)[0], 0.0
+        target = self._target(t, z, vz)
         if not self._in_workspace(target.xyz, t):
             self.finish(Failure.LOST_TRACK, f"the object leaves the workspace at t = {t:.3f} s")
             return True
@@ -269,6 +273,13 @@ class TrackController(Controller):
         yaw_rate = target.yaw_rate + self.cfg.gain * math.remainder(target_yaw - yaw, 2 * math.pi)
         out.append(GraspVelocity(tuple(float(v) for v in linear), float(yaw_rate)))
         return True
+
+    def _hold_descent(self, t: float) -> bool:
+        """Whether the descent waits this tick: the fingers are on their way down but the grasp frame is farther
+        than close_tol from the object sideways (they would not close there, and going on risks hitting it)."""
+        h = self.height
+        descending = self.carry is None and h.t_descend < t < h.at_grasp_height()
+        return descending and self.error > self.cfg.close_tol
 
     def _events(self, t: float, out: list) -> None:
         """The grasp's milestones on the height schedule: close, closed, settled (lift), lifted, held."""
