@@ -132,7 +132,9 @@ STUDIES += object_studies()
 
 # The mobile base (issue 22): the paper's static test with a fixed base (80 trials, as its results80.csv), the base
 # approaching a resting cube at 0.1 m/s (mobile.yaml) and 0.05 m/s, each against "drive, stop, then grasp"
-# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way.
+# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way. Against the
+# belt's direction the object passes the arm at 0.2 m/s, which the Fetch misses with a fixed base too (docs/mobile.md),
+# and each of its failed tracking trials costs ~100 s of meet search: that study is the Panda's.
 ROBOTS = "robot=panda,fetch"
 WAIT = "base.wait=false,true"
 SLOW_APPROACH = ("base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5")
@@ -142,7 +144,7 @@ STUDIES += (
     Study("static.yaml", "mobile/static", (CONTROLLERS,), (), 80),
     Study("mobile.yaml", "mobile/approach-0.1", (ROBOTS, WAIT, CONTROLLERS)),
     Study("mobile.yaml", "mobile/approach-0.05", (WAIT, CONTROLLERS), SLOW_APPROACH, 10),
-    Study("paper.yaml", "mobile/belt-same", (CONTROLLERS,), BELT_SAME),
+    Study("paper.yaml", "mobile/belt-same", (ROBOTS, CONTROLLERS), BELT_SAME),
     Study("paper.yaml", "mobile/belt-opposite", (CONTROLLERS,), BELT_OPPOSITE),
 )
 
@@ -152,7 +154,8 @@ FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower
 
 def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
     """The headline settings, powered: the paper's geometry at 0.1 m/s with both robots, the belt at 0.5 m/s, the
-    circle and the sinusoid at 0.3 m/s, each for every controller in dgrasp.controllers.CONTROLLERS."""
+    circle and the sinusoid at 0.3 m/s, and the paper's static test, each for every controller in
+    dgrasp.controllers.CONTROLLERS."""
     from dgrasp.controllers import CONTROLLERS
 
     controllers = ("controller.type=" + ",".join(CONTROLLERS),)
@@ -162,6 +165,7 @@ def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
         Study("linear.yaml", "full/linear-0.5", controllers, ("path.speed=0.5",), trials),
         Study("circular.yaml", "full/circular-0.3", controllers, ("path.speed=0.3",), trials),
         Study("sinusoidal.yaml", "full/sinusoidal-0.3", controllers, ("path.speed=0.3",), trials),
+        Study("static.yaml", "full/static", controllers, (), trials),  # the paper's static test, to show >= 99 %
     )
 
 

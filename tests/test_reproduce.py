@@ -17,6 +17,7 @@ def test_the_full_profile_is_the_headline_settings_for_every_controller():
         ("linear.yaml", ("path.speed=0.5",)),
         ("circular.yaml", ("path.speed=0.3",)),
         ("sinusoidal.yaml", ("path.speed=0.3",)),
+        ("static.yaml", ()),
     }
     assert {s.grid for s in studies} == {("controller.type=" + ",".join(CONTROLLERS),)}
     for study in studies:
