@@ -124,3 +124,13 @@ gripper:
 evaluate:
   trials: 2
   start_jitter: 0.02
+base:
+  velocity:
+  - 0.0
+  - 0.0
+  start:
+  - 0.0
+  - 0.0
+  stop_at: null
+  acceleration: 0.5
+  wait: false
