@@ -105,6 +105,19 @@ def test_sweep_points_do_not_leak_into_each_other():
     assert {k: v for k, v in a.items() if k != "ik_time_wall"} == {k: v for k, v in b.items() if k != "ik_time_wall"}
 
 
+def test_a_moving_base_is_left_out_of_the_sweep():
+    """The t_pose table is the arm's relative to its base (its key has no base): a spec whose base drives
+    measures what the fixed base measures, whichever spec builds the cached table first."""
+    from dgrasp.sim.tpose import SweepContext
+
+    driving = ExperimentSpec.model_validate({"base": {"velocity": [0, 0.1], "start": [0, -0.2], "stop_at": 5}})
+    fixed, moving = SweepContext(ExperimentSpec()).measure(0, 0.1), SweepContext(driving).measure(0, 0.1)
+    assert moving["reachable"], moving
+    assert {k: v for k, v in fixed.items() if k != "ik_time_wall"} == {
+        k: v for k, v in moving.items() if k != "ik_time_wall"
+    }
+
+
 def test_static_grasp_across_the_belt(ik):
     spec = ExperimentSpec()
     yaw = -np.pi / 2

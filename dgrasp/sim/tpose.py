@@ -12,6 +12,7 @@ from dgrasp.sim.kinematics import pregrasp_joints
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.sim.world import World
 from dgrasp.spec import ExperimentSpec
+from dgrasp.spec.mobile import BaseSpec
 
 SETTLE_TOL = 5e-4  # grasp frame within this of the target (m) ...
 SETTLE_SPEED = 0.02  # ... with every arm joint slower than this (rad/s), and staying so
@@ -19,9 +20,12 @@ SETTLE_WINDOW = 0.3  # how long after the planned end to keep watching (s)
 
 
 class SweepContext:
-    """A world with the arm at the pre-grasp pose, saved once and restored before every point."""
+    """A world with the arm at the pre-grasp pose on a fixed base, saved once and restored before every point.
+    A t_pose table is the arm's, relative to its base: a moving base in the spec (base.velocity) is left out, as
+    the table key leaves it out."""
 
     def __init__(self, spec: ExperimentSpec):
+        spec = spec.model_copy(update={"base": BaseSpec()})
         self.spec = spec
         self.world = World(spec, with_object=False)
         self.ik = make_ik_solver(spec.planner.ik_solver, self.world.model, tol=spec.arm.ik_tol)
