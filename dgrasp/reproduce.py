@@ -132,9 +132,8 @@ STUDIES += object_studies()
 
 # The mobile base (issue 22): the paper's static test with a fixed base (80 trials, as its results80.csv), the base
 # approaching a resting cube at 0.1 m/s (mobile.yaml) and 0.05 m/s, each against "drive, stop, then grasp"
-# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way. Against the
-# belt's direction the object passes the arm at 0.2 m/s, which the Fetch misses with a fixed base too (docs/mobile.md),
-# and each of its failed tracking trials costs ~100 s of meet search: that study is the Panda's.
+# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way (against it, the
+# object passes the arm at 0.2 m/s).
 ROBOTS = "robot=panda,fetch"
 WAIT = "base.wait=false,true"
 SLOW_APPROACH = ("base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5")
@@ -145,7 +144,7 @@ STUDIES += (
     Study("mobile.yaml", "mobile/approach-0.1", (ROBOTS, WAIT, CONTROLLERS)),
     Study("mobile.yaml", "mobile/approach-0.05", (WAIT, CONTROLLERS), SLOW_APPROACH, 10),
     Study("paper.yaml", "mobile/belt-same", (ROBOTS, CONTROLLERS), BELT_SAME),
-    Study("paper.yaml", "mobile/belt-opposite", (CONTROLLERS,), BELT_OPPOSITE),
+    Study("paper.yaml", "mobile/belt-opposite", (ROBOTS, CONTROLLERS), BELT_OPPOSITE),
 )
 
 

@@ -1,5 +1,6 @@
 """The Fetch: its description read back through PyBullet, its reach over the belt, a static grasp, and TRAC-IK."""
 
+import itertools
 import math
 import sys
 
@@ -245,3 +246,35 @@ def test_the_shipped_urdf_is_the_generated_one():
     assert fetch_urdf.ASSET.read_text() == fetch_urdf.fetch_urdf(0.0)
     with pytest.raises(ValueError, match="torso_height"):
         fetch_urdf.fetch_urdf(0.5)
+
+
+def straight_line_capability(J: np.ndarray, a_max, direction) -> float:
+    """The largest acceleration (m/s²) of the grasp frame along `direction` with its orientation held that joint
+    accelerations within `a_max` give at a Jacobian J (6 × 7): J qdd = s (direction, 0), qdd over the one-dimensional
+    null space, exactly (the least of max_i |qdd_i| / a_i lies where two of those lines cross)."""
+    twist = np.concatenate([direction, np.zeros(3)])
+    particular, null = np.linalg.pinv(J) @ twist, np.linalg.svd(J)[2][-1]
+    a = np.asarray(a_max, dtype=float)
+    lines = [(sign * p / ai, sign * n / ai) for p, n, ai in zip(particular, null, a, strict=True) for sign in (1, -1)]
+    crossings = [(c2 - c1) / (s1 - s2) for (c1, s1), (c2, s2) in itertools.combinations(lines, 2) if s1 != s2]
+    return 1.0 / min(max(c + s * z for c, s in lines) for z in (0.0, *crossings))
+
+
+def test_straight_line_capability_against_an_oracle():
+    J = np.hstack([np.eye(6), np.zeros((6, 1))])
+    assert straight_line_capability(J, [1, 2, 3, 4, 5, 6, 7], (0, 0, 1)) == pytest.approx(3.0)
+    J[2, 6] = 1.0  # joint 7 moves the frame along z too: it adds its own acceleration
+    assert straight_line_capability(J, [1, 2, 3, 4, 5, 6, 7], (0, 0, 1)) == pytest.approx(10.0)
+
+
+def test_the_tracking_reference_asks_no_more_than_the_fetch_gives(ik, q_pre):
+    """Straight down over the belt, from the approach height to the grasp height: the Panda's 3 m/s² reference is
+    6x what the Fetch's joints give, which made its servo lag, overshoot the grasp height and press the cube into
+    the belt (peak_qdd_ratio up to 26)."""
+    z = grasp_height(SPEC)
+    caps = []
+    for y in np.linspace(0.4, -0.4, 9):
+        for height in (z, z + SPEC.controller.track.approach_height):
+            sol = ik.solve((0.6, y, height), YAW, q_pre)
+            caps.append(straight_line_capability(ik.jacobian(sol.q), FETCH.a_max, (0, 0, 1)))
+    assert FETCH.reference_accel <= min(caps) < 0.5 * PANDA.reference_accel, (min(caps), max(caps))

@@ -18,6 +18,7 @@ from dgrasp.predict import PathPredictor
 from dgrasp.predict.frame import RobotFrame
 from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial import run_trial
+from tests.test_track import A_TOL, V_TOL
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
@@ -137,3 +138,22 @@ def test_a_static_object_with_a_fixed_base_is_grasped_by_both_controllers():
         result = run_trial(load_spec(EXPERIMENTS / "static.yaml", [f"controller.type={controller}"]), 1)
         assert result.success, result.detail
         assert result.yaw_error < 1.0  # degrees: the grasp takes the resting cube's observed yaw
+
+
+def test_the_fetch_tracks_the_belt_while_driving_against_it():
+    """The object passes the arm at 0.2 m/s. Before the Fetch had its own reference acceleration and meet horizon,
+    its meet search found nothing within 2 s, or its descent overshot the grasp height by 1 cm and the cube slipped
+    out during the lift (0/4)."""
+    overrides = [
+        "robot=fetch",
+        "controller.type=track",
+        "base.velocity=[0,0.1]",
+        "base.start=[0,-0.2]",
+        "base.stop_at=5",
+    ]
+    result = run_trial(load_spec(EXPERIMENTS / "paper.yaml", overrides), 2)
+    assert result.success, result.detail
+    assert result.peak_qd_ratio <= V_TOL and result.peak_qdd_ratio <= A_TOL, (
+        result.peak_qd_ratio,
+        result.peak_qdd_ratio,
+    )

@@ -43,6 +43,8 @@ class Robot(Protocol):
 
     q_pregrasp: np.ndarray
     z_grasp: float
+    reference_accel: float  # the grasp frame's acceleration a tracking reference may ask of the arm (m/s²)
+    meet_horizon: float  # the latest meeting time worth trying after a decision, for this arm (s)
     t_pose: Any  # the t_pose table: t_pose(y) along the pre-grasp line, t_pose.at(points, yaws) anywhere (s)
     finger_footprint: tuple[float, float]
     grasp: Any  # the object's synthesised grasp (dgrasp/grasp.py Grasp), or Ungraspable

@@ -98,7 +98,12 @@ class TrackController(Controller):
         self.servo = Servo(robot, robot.q_pregrasp)
         tr, arm = self.cfg, self.spec.arm
         self.height = HeightSchedule(
-            robot.z_grasp, robot.z_grasp + tr.approach_height, tr.descend_speed, tr.lift_speed, arm.lift_height
+            robot.z_grasp,
+            robot.z_grasp + tr.approach_height,
+            tr.descend_speed,
+            tr.lift_speed,
+            arm.lift_height,
+            robot.reference_accel,
         )
         return self.act(first)
 
@@ -195,8 +200,8 @@ class TrackController(Controller):
         it: (t_meet, target) or None."""
         cfg, servo = self.cfg, self.servo
         window = self.height.descent_s() - cfg.close_above / cfg.descend_speed + self.t_gripper + SETTLE
-        t_m = t + MIN_LEAD
-        while t_m <= t + cfg.meet_horizon:
+        t_m, horizon = t + MIN_LEAD, self.robot.meet_horizon if cfg.meet_horizon is None else cfg.meet_horizon
+        while t_m <= t + horizon:
             target = self._target(t_m, self.height.approach, 0.0)
             self.candidates += 1
             if self._in_workspace(target.xyz, t_m):
@@ -270,6 +275,8 @@ class TrackController(Controller):
             if self.on_streak >= 2 and math.isinf(self.height.t_descend):
                 self.height.t_descend = t
         linear = target.velocity + self.cfg.gain * error
+        if self.carry is None:  # down no faster than what still stops at the grasp height
+            linear[2] = max(linear[2], -math.sqrt(2 * self.height.accel * max(0.0, position[2] - self.height.grasp)))
         yaw_rate = target.yaw_rate + self.cfg.gain * math.remainder(target_yaw - yaw, 2 * math.pi)
         out.append(GraspVelocity(tuple(float(v) for v in linear), float(yaw_rate)))
         return True
@@ -296,7 +303,8 @@ class TrackController(Controller):
         elif self.phase == Phase.CLOSING and self.stage == "settle" and t >= self.until - EPS:
             self.report(Settled())
             motion = object_motion(self.predictor.predict, t)
-            self.carry = Carry(t, motion.xy, motion.velocity, self.yaw, self.cfg.brake)
+            brake = min(self.cfg.brake, self.robot.reference_accel)
+            self.carry = Carry(t, motion.xy, motion.velocity, self.yaw, brake)
             self.height.t_lift = t
             self.phase, self.stage = Phase.LIFTING, "lifting"
             out.append(Perceive(False))

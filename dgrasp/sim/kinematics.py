@@ -95,6 +95,8 @@ class Kinematics:
         self.limits = res.limits()
         self.datasheet_v = np.asarray(res.model.v_max, dtype=float)
         self.datasheet_a = np.asarray(res.model.a_max, dtype=float)
+        self.reference_accel = res.model.reference_accel * res.spec.arm.acceleration_scale
+        self.meet_horizon = res.model.meet_horizon
 
     def solve(self, xyz, yaw: float, seed, both_yaws: bool = False) -> IKResult:
         """Arm joints that put the grasp frame at xyz (m) pointing down at yaw (rad), seeded at `seed`; charged."""

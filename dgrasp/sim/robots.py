@@ -42,6 +42,11 @@ class RobotModel:
     position_gain: float = 0.3
     velocity_gain: float = 1.0
     perception: str = "collision"  # the arm's geometry in the perception camera's render (dgrasp/sim/perception.py)
+    # The grasp frame's acceleration the tracking controller's reference asks of the arm (m/s²): its descent, lift
+    # and brake after the grasp. Below what the joints' acceleration limits give straight down over the belt
+    # (tests/test_robots.py measures it), or the servo saturates, lags and overshoots the grasp height.
+    reference_accel: float = 3.0
+    meet_horizon: float = 2.0  # the latest meeting time the tracking controller tries, after its decision (s)
 
     @property
     def urdf_path(self) -> str:
@@ -98,6 +103,10 @@ FETCH = RobotModel(
     # the whole torso range.
     base_xyz=(*ROBOT_BASE_XY["fetch"], -FETCH_TABLE_HEIGHT),
     perception="visual",  # primitives, as cheap as its collision shapes, which leave out the base and torso
+    # Its joints (MoveIt's limits, 5-15x below the Panda's) move the grasp frame straight down over the belt at
+    # 0.44-0.80 m/s² at most; the Panda's 3 m/s² made it press the cube 1 cm into the belt and drop it.
+    reference_accel=0.4,
+    meet_horizon=3.0,  # its approaches from the pre-grasp take 1.9-2.2 s: within 2 s, times 1 + meet_slack, none fit
 )
 
 ROBOTS = {"panda": PANDA, "fetch": FETCH}

@@ -253,8 +253,10 @@ class TrackSpec(Section):
     meet_step: Annotated[Num, Field(gt=0, le=1)] = Field(
         0.05, description="Spacing of the candidate meeting times tried when planning the approach (s)."
     )
-    meet_horizon: Annotated[Num, Field(gt=0, le=10)] = Field(
-        2.0, description="The latest meeting time tried, after the decision (s)."
+    meet_horizon: Annotated[Num, Field(gt=0, le=10)] | None = Field(
+        None,
+        description="The latest meeting time tried, after the decision (s); null: the robot's (the Panda 2, the "
+        "Fetch 3: its approaches take up to 2.2 s).",
     )
     replan_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
         0.005, description="A re-plan is counted when the meeting point moves more than this between ticks (m)."
