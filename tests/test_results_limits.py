@@ -11,11 +11,6 @@ from tests.test_track import A_TOL, V_TOL
 
 RESULTS = ROOT / "results"
 SPEED_STUDIES = ("paper", "fetch-paper", "linear", "linear-fast", "circular", "sinusoidal")
-FETCH_LIFT = pytest.mark.xfail(
-    strict=True,
-    reason="the Fetch's tracking grasp overshoots the grasp height by up to 9 mm and presses the cube into the belt "
-    "at the start of the lift: peak_qdd_ratio up to 3.7 (docs/track.md, 'The Fetch')",
-)
 # Trials known to break the acceleration tolerance, each with its measured cause; the test fails if one of them is
 # fixed (remove it here) or another one appears.
 KNOWN_OVER = {
@@ -24,9 +19,7 @@ KNOWN_OVER = {
 }
 
 
-@pytest.mark.parametrize(
-    "study", [pytest.param(s, marks=FETCH_LIFT) if s == "fetch-paper" else s for s in SPEED_STUDIES]
-)
+@pytest.mark.parametrize("study", SPEED_STUDIES)
 def test_every_committed_trial_keeps_the_joints_within_their_limits(study):
     trials = pd.read_csv(RESULTS / study / "trials.csv")
     moved = trials.dropna(subset=["peak_qd_ratio", "peak_qdd_ratio"])
