@@ -81,7 +81,7 @@ def object_studies() -> tuple[Study, ...]:
         OBJECT_TRIALS,
     )
     grid = "object.index=" + ",".join(map(str, RANDOM_INDICES))
-    randoms = Study("linear.yaml", "objects/random-linear", (grid,), ("path.speed=0.2", *RANDOM_SETS), 2)
+    randoms = Study("linear.yaml", "objects/random-linear", (grid, CONTROLLERS), ("path.speed=0.2", *RANDOM_SETS), 2)
     return (*linear, circular, randoms)
 
 

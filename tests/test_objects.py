@@ -73,6 +73,19 @@ def test_a_cuboid_on_the_belt_is_grasped_at_its_yaw():
     assert row.yaw_error < 3.0
 
 
+def test_tracking_waits_for_the_pads_to_reach_a_waisted_objects_grip():
+    """random_urdf 209 is 5.6 cm wide but 2.0 cm across between the pads (its grip): timed by its width, the
+    tracking hand lifted while the pads were still 2 cm short of it (0/5 at seed 4242); held centred, the pads
+    touch it at its grip."""
+    from dgrasp.sim.objects import object_grasp
+
+    spec = load_spec(LINEAR, ["path.speed=0.2", *SHAPES["random-209"], "controller.type=track"])
+    grasp = object_grasp(spec)
+    assert grasp.grip < grasp.width - 0.03
+    row = run_trial(spec, 0)
+    assert row.success, (row.failure_reason, row.detail)
+
+
 @pytest.mark.parametrize("controller", ["intercept", "track"])
 def test_an_object_wider_than_the_opening_is_refused_before_the_trial(controller):
     spec = load_spec(LINEAR, ["object.shape=cuboid", "object.dims=[0.09,0.09,0.05]", f"controller.type={controller}"])
