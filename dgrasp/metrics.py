@@ -133,25 +133,27 @@ class Recorder:
         if c is not None and self.actual_at_intercept is None and step.t >= c.t:
             self.actual_at_intercept = self.world.object_state().position[:2].copy()
         if phase != Phase.CLOSING:
-            self._joint_peaks()
+            self.qd_history.append(self.world.arm.qd())
         else:
-            self.qd_history.clear()
+            self._joint_peaks()
         if step.t > self.spec.sim.max_sim_s:
             raise Stop(Failure.TIMEOUT, f"sim time budget {self.spec.sim.max_sim_s} s exceeded")
         if phase in (Phase.MOVING, Phase.DESCENDING, Phase.WAITING, Phase.TRACKING):
             self._check_collisions(phase)
 
     def _joint_peaks(self) -> None:
-        """The arm's measured joint velocity, and its acceleration over ACCEL_WINDOW_S (a contact impulse or a
-        one-step transient of the joint controllers does not dominate it), against the datasheet limits. Not while
-        the fingers squeeze the object on its carrier (CLOSING): the carrier then drives the wrist through them."""
-        qd = self.world.arm.qd()
+        """Fold the measured joint velocities since the last fold into the peaks: the velocity, and the
+        acceleration over ACCEL_WINDOW_S (a contact impulse or a one-step transient of the joint controllers does not
+        dominate it), against the datasheet limits. Not across the CLOSING phase (the fingers squeeze the object on
+        its carrier, which then drives the wrist through them): each run of other phases is folded on its own."""
+        if not self.qd_history:
+            return
+        qd = np.array(self.qd_history)
+        self.qd_history.clear()
         self.peak_qd = max(self.peak_qd, float(np.max(np.abs(qd) / self.v_limit)))
-        history = self.qd_history
-        history.append(qd)
         n = max(1, round(ACCEL_WINDOW_S / self.world.dt))
-        if len(history) > n:
-            qdd = (qd - history.pop(0)) / (n * self.world.dt)
+        if len(qd) > n:
+            qdd = (qd[n:] - qd[:-n]) / (n * self.world.dt)
             self.peak_qdd = max(self.peak_qdd, float(np.max(np.abs(qdd) / self.a_limit)))
 
     def _check_collisions(self, phase: Phase) -> None:
@@ -250,6 +252,7 @@ class Recorder:
 
     def result(self, controller, t_end: float, wall: float) -> TrialResult:
         spec, env = self.spec, self.env
+        self._joint_peaks()
         pred_error = NAN
         if self.predicted_at_intercept is not None and self.actual_at_intercept is not None:
             pred_error = float(np.linalg.norm(self.predicted_at_intercept - self.actual_at_intercept))

@@ -9,6 +9,7 @@ Figures are `matplotlib.figure.Figure`s (no pyplot, so no global figure registry
 from __future__ import annotations
 
 import io
+import multiprocessing
 from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
@@ -105,15 +106,44 @@ def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     return written
 
 
-def plot_all(sources: Sequence[Source], out_dir: str | Path) -> list[Path]:
-    """Draw every figure the sources allow into `out_dir`; return the files written (PNG and PDF per figure)."""
+def plot_all(sources: Sequence[Source], out_dir: str | Path, workers: int = 1) -> list[Path]:
+    """Draw every figure the sources allow into `out_dir`; return the files written (PNG and PDF per figure), in
+    the plan's order. With `workers` > 1, forked processes draw every workers-th figure each (the same bytes)."""
     out_dir = Path(out_dir)
-    written: list[Path] = []
-    for stem, draw in figure_plan(sources):
+    plan = figure_plan(sources)
+    workers = max(1, min(workers, len(plan)))
+    if workers == 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return _draw_share(plan, out_dir, 0, 1)
+    global _PLAN
+    _PLAN = plan  # the forked workers inherit it: nothing is pickled but the share's index
+    try:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            shares = pool.starmap(_forked_share, [(out_dir, k, workers) for k in range(workers)])
+    finally:
+        _PLAN = None
+    per_figure = [shares[i % workers][i // workers] for i in range(len(plan))]
+    return [path for paths in per_figure for path in paths]
+
+
+_PLAN: Plan | None = None
+
+
+def _forked_share(out_dir: Path, k: int, n: int) -> list[list[Path]]:
+    return _draw_figures(_PLAN, out_dir, k, n)
+
+
+def _draw_share(plan: Plan, out_dir: Path, k: int, n: int) -> list[Path]:
+    return [path for paths in _draw_figures(plan, out_dir, k, n) for path in paths]
+
+
+def _draw_figures(plan: Plan, out_dir: Path, k: int, n: int) -> list[list[Path]]:
+    """Figures k, k + n, k + 2n, ... of the plan; the files of each."""
+    out = []
+    for stem, draw in plan[k::n]:
         fig = draw()
-        written += save_figure(fig, out_dir / stem)
+        out.append(save_figure(fig, out_dir / stem))
         fig.clear()  # pyplot-free figures need no close; clearing frees the artists at once
-    return written
+    return out
 
 
 def figure_stems(sources: Sequence[Source]) -> list[str]:

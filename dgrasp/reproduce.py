@@ -270,10 +270,11 @@ def run_object_figure(results: Path = RESULTS) -> Path:
     return plots.save_figure(fig, results / "figures" / "objects")[0]
 
 
-def run_figures(results: Path = RESULTS) -> None:
-    """The figures (`dgrasp plot results`), then results/README.md exactly as `dgrasp report results` writes it."""
+def run_figures(results: Path = RESULTS, workers: int = 1) -> None:
+    """The figures (`dgrasp plot results`, drawn by `workers` processes), then results/README.md exactly as
+    `dgrasp report results` writes it."""
     figures = results / "figures"
-    written = plots.plot_all(plots.find_sources([results]), figures)
+    written = plots.plot_all(plots.find_sources([results]), figures, workers)
     report.build_readme([results], results / "README.md", figures)
     print(f"\n{len(written)} figure files in {figures}; {results / 'README.md'} written", flush=True)
 
@@ -364,10 +365,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.estimate:
         print(estimate(studies, args.workers or runner.default_workers()))
         return 0
+    workers = args.workers or runner.default_workers()
     if args.media_only:
         run_media(where.results)
         try:
-            run_figures(where.results)
+            run_figures(where.results, workers)
         except plots.NoResultsError as exc:
             print(f"{exc}; {where.results / 'README.md'} not written", flush=True)
         return 0
@@ -380,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
     if not (args.full or args.only):
         run_media(where.results)
         print(f"{run_object_figure(where.results)} written", flush=True)
-    run_figures(where.results)
+    run_figures(where.results, workers)
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
 

@@ -319,3 +319,13 @@ def test_plot_all_writes_byte_identical_files_on_rerun(tmp_path):
     png, pdf = copies[0], copies[1]
     assert png.startswith(b"\x89PNG") and b"Software" not in png
     assert pdf.startswith(b"%PDF") and b"CreationDate" not in pdf and b"Producer" not in pdf
+
+
+def test_plot_all_on_two_processes_writes_what_one_writes(tmp_path):
+    (tmp_path / "run").mkdir()
+    shutil.copy(FIXTURES / "circular" / "summary.csv", tmp_path / "run" / "summary.csv")
+    run = plots.find_sources([tmp_path / "run"])
+    one, two = plots.plot_all(run, tmp_path / "a"), plots.plot_all(run, tmp_path / "b", workers=2)
+    assert [p.name for p in one] == [p.name for p in two] and len(one) == 4
+    for a, b in zip(one, two, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
