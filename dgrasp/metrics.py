@@ -150,11 +150,10 @@ class Recorder:
             return
         qd = np.array(self.qd_history)
         self.qd_history.clear()
-        self.peak_qd = max(self.peak_qd, float(np.max(np.abs(qd) / self.v_limit)))
+        self.peak_qd = _peak(self.peak_qd, np.abs(qd) / self.v_limit)
         n = max(1, round(ACCEL_WINDOW_S / self.world.dt))
         if len(qd) > n:
-            qdd = (qd[n:] - qd[:-n]) / (n * self.world.dt)
-            self.peak_qdd = max(self.peak_qdd, float(np.max(np.abs(qdd) / self.a_limit)))
+            self.peak_qdd = _peak(self.peak_qdd, np.abs(qd[n:] - qd[:-n]) / (n * self.world.dt) / self.a_limit)
 
     def _check_collisions(self, phase: Phase) -> None:
         w = self.world
@@ -306,3 +305,11 @@ def grasp_yaw_error(world) -> float:
     _, quat = world.arm.ee_pose()
     needed = world.object_state().yaw + grasp.yaw_offset
     return abs(math.degrees(math.remainder(grasp_yaw(quat) - needed, period)))
+
+
+def _peak(peak: float, ratios: np.ndarray) -> float:
+    """The larger of `peak` and the largest row maximum of `ratios` (steps × joints); a row with a NaN is
+    skipped whole, as a step with a non-finite joint velocity is."""
+    rows = ratios.max(axis=1)
+    rows = rows[~np.isnan(rows)]
+    return max(peak, float(rows.max())) if rows.size else peak

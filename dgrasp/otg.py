@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+RANGE_MARGIN = 0.01  # rad: a trajectory keeps this inside each joint's range (the measured joints lead it by ~0.01)
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -103,4 +105,17 @@ def plan(start: JointState, target: JointState, limits: Limits, minimum_duration
     wall = time.perf_counter() - t0
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         return OTGResult(None, wall, f"ruckig: {result.name}")
+    joint = _leaves_range(trajectory, limits)
+    if joint is not None:
+        return OTGResult(None, wall, f"ruckig: joint {joint + 1} would leave its range")
     return OTGResult(OnlineTrajectory(trajectory, start, target), wall)
+
+
+def _leaves_range(trajectory: ruckig.Trajectory, limits: Limits) -> int | None:
+    """The first joint (index) whose position on the trajectory goes outside [lower, upper], or None. Ruckig's
+    community version takes position limits but does not enforce them; a joint driven into its range's end stops
+    dead there."""
+    for j, extrema in enumerate(trajectory.position_extrema):
+        if extrema.max > limits.upper[j] - RANGE_MARGIN or extrema.min < limits.lower[j] + RANGE_MARGIN:
+            return j
+    return None

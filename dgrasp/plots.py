@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import multiprocessing
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from pathlib import Path
 
@@ -117,8 +118,9 @@ def plot_all(sources: Sequence[Source], out_dir: str | Path, workers: int = 1) -
     global _PLAN
     _PLAN = plan  # the forked workers inherit it: nothing is pickled but the share's index
     try:
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            shares = pool.starmap(_forked_share, [(out_dir, k, workers) for k in range(workers)])
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(workers, mp_context=context) as pool:  # a dead worker raises, never hangs
+            shares = list(pool.map(_forked_share, [out_dir] * workers, range(workers), [workers] * workers))
     finally:
         _PLAN = None
     per_figure = [shares[i % workers][i // workers] for i in range(len(plan))]

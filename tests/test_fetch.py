@@ -276,5 +276,6 @@ def test_the_tracking_reference_asks_no_more_than_the_fetch_gives(ik, q_pre):
     for y in np.linspace(0.4, -0.4, 9):
         for height in (z, z + SPEC.controller.track.approach_height):
             sol = ik.solve((0.6, y, height), YAW, q_pre)
+            assert sol.success, (y, height)
             caps.append(straight_line_capability(ik.jacobian(sol.q), FETCH.a_max, (0, 0, 1)))
     assert FETCH.reference_accel <= min(caps) < 0.5 * PANDA.reference_accel, (min(caps), max(caps))

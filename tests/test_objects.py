@@ -82,6 +82,16 @@ def test_tracking_waits_for_the_pads_to_reach_a_waisted_objects_grip():
     spec = load_spec(LINEAR, ["path.speed=0.2", *SHAPES["random-209"], "controller.type=track"])
     grasp = object_grasp(spec)
     assert grasp.grip < grasp.width - 0.03
+    from dgrasp.controllers import make_controller
+    from dgrasp.env import Env
+    from dgrasp.timing import gripper_close_time
+
+    with Env(spec) as env:
+        controller = make_controller(spec)
+        first = env.reset(0)
+        controller.reset(env.robot, first)
+    g = spec.gripper
+    assert controller.t_gripper == pytest.approx(gripper_close_time(g.max_opening, grasp.grip, g.velocity))
     row = run_trial(spec, 0)
     assert row.success, (row.failure_reason, row.detail)
 

@@ -2,6 +2,7 @@ import ast
 import shutil
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -321,11 +322,19 @@ def test_plot_all_writes_byte_identical_files_on_rerun(tmp_path):
     assert pdf.startswith(b"%PDF") and b"CreationDate" not in pdf and b"Producer" not in pdf
 
 
-def test_plot_all_on_two_processes_writes_what_one_writes(tmp_path):
-    (tmp_path / "run").mkdir()
-    shutil.copy(FIXTURES / "circular" / "summary.csv", tmp_path / "run" / "summary.csv")
-    run = plots.find_sources([tmp_path / "run"])
-    one, two = plots.plot_all(run, tmp_path / "a"), plots.plot_all(run, tmp_path / "b", workers=2)
-    assert [p.name for p in one] == [p.name for p in two] and len(one) == 4
-    for a, b in zip(one, two, strict=True):
-        assert a.read_bytes() == b.read_bytes(), a.name
+def test_plot_all_on_several_processes_writes_what_one_writes_in_order(tmp_path, monkeypatch):
+    def figure(text):
+        fig = Figure(figsize=(1, 1))
+        fig.text(0.5, 0.5, text)
+        return fig
+
+    plan = [(f"f{i}", partial(figure, str(i))) for i in range(5)]
+    monkeypatch.setattr(plots, "figure_plan", lambda sources: plan)
+    one = plots.plot_all([], tmp_path / "a")
+    for workers in (2, 3):
+        many = plots.plot_all([], tmp_path / f"w{workers}", workers=workers)
+        assert (
+            [p.name for p in many] == [p.name for p in one] == [f"f{i}.{e}" for i in range(5) for e in ("png", "pdf")]
+        )
+        for a, b in zip(one, many, strict=True):
+            assert a.read_bytes() == b.read_bytes(), (workers, a.name)

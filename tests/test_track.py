@@ -103,6 +103,19 @@ def test_online_trajectories_reach_a_moving_target_within_all_limits():
     assert not otg.plan(start, otg.JointState(target.q, np.full(7, 3.0), np.zeros(7)), lim).ok
 
 
+def test_an_online_trajectory_that_would_leave_a_joints_range_is_refused():
+    """Ruckig's community version does not enforce position limits: moving at 2 rad/s toward a target 0.1 rad
+    short of the range's end (stopping takes 0.2 rad), the time-optimal trajectory overshoots it (a joint there
+    stops dead: 1.30x in a committed trial)."""
+    lim = otg.Limits(np.full(7, -1.0), np.full(7, 1.0), np.full(7, 2.0), np.full(7, 10.0), np.full(7, 1000.0))
+    start, near = otg.JointState(np.full(7, 0.85), np.full(7, 2.0), np.zeros(7)), np.full(7, 0.9)
+    refused = otg.plan(start, otg.JointState(near, np.zeros(7), np.zeros(7)), lim)
+    assert not refused.ok and "leave its range" in refused.reason
+    inside = otg.plan(otg.JointState.at_rest(np.full(7, 0.85)), otg.JointState(near, np.zeros(7), np.zeros(7)), lim)
+    q = np.array([inside.trajectory.state(t).q for t in np.linspace(0, inside.trajectory.duration, 500)])
+    assert inside.ok and q.max() <= 1.0 - otg.RANGE_MARGIN
+
+
 @pytest.mark.sim
 @pytest.mark.parametrize("speed", [0.2, 0.7])
 def test_a_track_trial_grasps_on_the_move_within_the_joint_limits(speed):

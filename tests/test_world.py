@@ -106,8 +106,8 @@ def test_sweep_points_do_not_leak_into_each_other():
 
 
 def test_a_moving_base_is_left_out_of_the_sweep():
-    """The t_pose table is the arm's relative to its base (its key has no base): a spec whose base drives
-    measures what the fixed base measures, whichever spec builds the cached table first."""
+    """The t_pose table is the arm's relative to its base (its key has no base, so any spec of that key may
+    build the cached table): a spec whose base drives measures what the fixed base measures."""
     from dgrasp.sim.tpose import SweepContext
 
     driving = ExperimentSpec.model_validate({"base": {"velocity": [0, 0.1], "start": [0, -0.2], "stop_at": 5}})

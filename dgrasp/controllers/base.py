@@ -142,8 +142,9 @@ class Controller(ABC):
         """Decide after a step; return what to do next (None: carry on)."""
 
     def take_grasp(self, robot) -> bool:
-        """Adopt the robot's synthesised grasp of the object (dgrasp/grasp.py): `grasp`, `t_gripper` and the yaw
-        estimator `yaws`. False, the trial finished as `ungraspable`, when there is none."""
+        """Adopt the robot's synthesised grasp of the object (dgrasp/grasp.py): `grasp`, `t_gripper` (until the
+        fingers reach the object's width; the tracking controller times it by the grip) and the yaw estimator
+        `yaws`. False, the trial finished as `ungraspable`, when there is none."""
         from dgrasp.grasp import Ungraspable
         from dgrasp.predict.yaw import YawOffset
         from dgrasp.timing import gripper_close_time

@@ -34,7 +34,7 @@ from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
 from dgrasp.timing import gripper_close_time
 
-SETTLE = 0.1  # s after the fingers reach the object's width before the lift
+SETTLE = 0.1  # s after the fingers reach the object (its grip) before the lift
 LIFT_HOLD = 0.3  # s held at lift height before judging
 EPS = 1e-9
 MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision

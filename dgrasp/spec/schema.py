@@ -248,7 +248,8 @@ class TrackSpec(Section):
     )
     lift_speed: Annotated[Num, Field(gt=0, le=2)] = Field(0.5, description="Lift speed after the grasp (m/s).")
     brake: Annotated[Num, Field(gt=0, le=20)] = Field(
-        3.0, description="After the grasp, the hand slows from the object's speed to rest at this rate (m/s²)."
+        3.0,
+        description="After the grasp, the hand brakes to rest at this rate, or the robot's reference if lower (m/s²).",
     )
     meet_step: Annotated[Num, Field(gt=0, le=1)] = Field(
         0.05, description="Spacing of the candidate meeting times tried when planning the approach (s)."
