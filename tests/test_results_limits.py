@@ -13,10 +13,7 @@ RESULTS = ROOT / "results"
 SPEED_STUDIES = ("paper", "fetch-paper", "linear", "linear-fast", "circular", "sinusoidal")
 # Trials known to break the acceleration tolerance, each with its measured cause; the test fails if one of them is
 # fixed (remove it here) or another one appears.
-KNOWN_OVER = {
-    ("circular", "track", 0.1, 20): "the ruckig approach (position limits are not in ruckig's community version) runs "
-    "joint 4 into its upper limit (0 rad), where it stops dead: 1.30x",
-}
+KNOWN_OVER: dict[tuple, str] = {}  # none since online trajectories keep 0.01 rad inside joint ranges (dgrasp/otg.py)
 
 
 @pytest.mark.parametrize("study", SPEED_STUDIES)

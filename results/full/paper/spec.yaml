@@ -100,7 +100,7 @@ controller:
     lift_speed: 0.5
     brake: 3.0
     meet_step: 0.05
-    meet_horizon: 2.0
+    meet_horizon: null
     replan_tol: 0.005
     meet_slack: 0.3
     on_tol: 0.004
@@ -118,3 +118,13 @@ gripper:
 evaluate:
   trials: 500
   start_jitter: 0.02
+base:
+  velocity:
+  - 0.0
+  - 0.0
+  start:
+  - 0.0
+  - 0.0
+  stop_at: null
+  acceleration: 0.5
+  wait: false

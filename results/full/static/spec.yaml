@@ -95,7 +95,7 @@ controller:
     lift_speed: 0.5
     brake: 3.0
     meet_step: 0.05
-    meet_horizon: 2.0
+    meet_horizon: null
     replan_tol: 0.005
     meet_slack: 0.3
     on_tol: 0.004
