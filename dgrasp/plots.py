@@ -114,28 +114,29 @@ def plot_all(sources: Sequence[Source], out_dir: str | Path, workers: int = 1) -
     plan = figure_plan(sources)
     workers = max(1, min(workers, len(plan)))
     if workers == 1 or "fork" not in multiprocessing.get_all_start_methods():
-        return _draw_share(plan, out_dir, 0, 1)
-    global _PLAN
-    _PLAN = plan  # the forked workers inherit it: nothing is pickled but the share's index
-    try:
-        context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:  # a dead worker raises, never hangs
-            shares = list(pool.map(_forked_share, [out_dir] * workers, range(workers), [workers] * workers))
-    finally:
-        _PLAN = None
+        workers, shares = 1, [_draw_figures(plan, out_dir, 0, 1)]
+    else:
+        shares = _forked_shares(plan, out_dir, workers)
     per_figure = [shares[i % workers][i // workers] for i in range(len(plan))]
     return [path for paths in per_figure for path in paths]
 
 
-_PLAN: Plan | None = None
+_PLAN: Plan | None = None  # the plan the forked workers inherit: nothing is pickled but a share's index
+
+
+def _forked_shares(plan: Plan, out_dir: Path, n: int) -> list[list[list[Path]]]:
+    """Each of n forked workers draws its share of the plan (_draw_figures); a dead worker raises, never hangs."""
+    global _PLAN
+    _PLAN = plan
+    try:
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
+            return list(pool.map(_forked_share, [out_dir] * n, range(n), [n] * n))
+    finally:
+        _PLAN = None
 
 
 def _forked_share(out_dir: Path, k: int, n: int) -> list[list[Path]]:
     return _draw_figures(_PLAN, out_dir, k, n)
-
-
-def _draw_share(plan: Plan, out_dir: Path, k: int, n: int) -> list[Path]:
-    return [path for paths in _draw_figures(plan, out_dir, k, n) for path in paths]
 
 
 def _draw_figures(plan: Plan, out_dir: Path, k: int, n: int) -> list[list[Path]]:

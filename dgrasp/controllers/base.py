@@ -141,10 +141,11 @@ class Controller(ABC):
     def act(self, step: StepResult) -> Command | Sequence[Command] | None:
         """Decide after a step; return what to do next (None: carry on)."""
 
-    def take_grasp(self, robot) -> bool:
+    def take_grasp(self, robot, to_grip: bool = False) -> bool:
         """Adopt the robot's synthesised grasp of the object (dgrasp/grasp.py): `grasp`, `t_gripper` (until the
-        fingers reach the object's width; the tracking controller times it by the grip) and the yaw estimator
-        `yaws`. False, the trial finished as `ungraspable`, when there is none."""
+        fingers reach the object's width; with `to_grip`, for a hand that holds the object centred, until the pads
+        reach its grip where that is narrower) and the yaw estimator `yaws`. False, the trial finished as
+        `ungraspable`, when there is none."""
         from dgrasp.grasp import Ungraspable
         from dgrasp.predict.yaw import YawOffset
         from dgrasp.timing import gripper_close_time
@@ -155,6 +156,8 @@ class Controller(ABC):
             return False
         g = self.spec.gripper
         width = self.spec.object.size if self.grasp.symmetric else self.grasp.width
+        if to_grip and not self.grasp.symmetric and self.grasp.grip < width:
+            width = self.grasp.grip
         self.t_gripper = gripper_close_time(g.max_opening, width, g.velocity)
         self.yaws = None if self.grasp.symmetric else YawOffset(self.grasp.yaw_offset)
         return True

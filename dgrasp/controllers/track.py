@@ -32,7 +32,6 @@ from dgrasp.predict import PathPredictor
 from dgrasp.predict.change import make_detector
 from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
-from dgrasp.timing import gripper_close_time
 
 SETTLE = 0.1  # s after the fingers reach the object (its grip) before the lift
 LIFT_HOLD = 0.3  # s held at lift height before judging
@@ -93,13 +92,9 @@ class TrackController(Controller):
 
     def reset(self, robot, first: StepResult):
         self.robot = robot
-        if not self.take_grasp(robot):
+        if not self.take_grasp(robot, to_grip=True):  # held centred, the pads touch where they first meet material
             return None
-        g = self.grasp
-        if not g.symmetric and g.grip < g.width:  # held centred, the pads touch where they first meet material
-            gripper = self.spec.gripper
-            self.t_gripper = gripper_close_time(gripper.max_opening, g.grip, gripper.velocity)
-        self.period = SYMMETRY if g.symmetric else math.pi
+        self.period = SYMMETRY if self.grasp.symmetric else math.pi
         self.servo = Servo(robot, robot.q_pregrasp)
         tr, arm = self.cfg, self.spec.arm
         self.height = HeightSchedule(
