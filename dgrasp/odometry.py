@@ -8,10 +8,13 @@ The base starts from rest, ramps its speed up with a cosine profile whose peak a
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from dgrasp.arrays import clip, times
 
 
 @dataclass(frozen=True)
@@ -28,7 +31,7 @@ class BaseMotion:
     def moves(self) -> bool:
         return any(v != 0.0 for v in self.velocity)
 
-    @property
+    @functools.cached_property
     def ramp_s(self) -> float:
         """Length of each cosine speed ramp (s): π·|v| / (2·accel), so its peak acceleration is `accel`."""
         return math.pi * math.hypot(*self.velocity) / (2.0 * self.accel)
@@ -38,7 +41,7 @@ class BaseMotion:
         """When the base leaves rest (s, <= 0)."""
         return -self.ramp_s
 
-    @property
+    @functools.cached_property
     def brake_time(self) -> float:
         """When braking starts (s; inf without stop_at)."""
         return math.inf if self.stop_at is None else self.stop_at - self.ramp_s
@@ -46,15 +49,15 @@ class BaseMotion:
     def travelled(self, t) -> np.ndarray:
         """Distance along the velocity's direction, in units of |v|·s: the time the base would need at full speed
         to cover it (s), from its position at t = 0 (negative before)."""
-        t = np.asarray(t, dtype=float)
+        t = times(t)
         ramp = self.ramp_s
         if ramp == 0.0:
             return np.zeros_like(t)
-        up = np.clip(t + ramp, 0.0, ramp)  # time into the ramp up
+        up = clip(t + ramp, 0.0, ramp)  # time into the ramp up
         out = up / 2 - ramp / (2 * math.pi) * np.sin(math.pi * up / ramp) - ramp / 2
-        out = out + np.clip(t, 0.0, self.brake_time)
+        out = out + clip(t, 0.0, self.brake_time)
         if self.stop_at is not None:
-            down = np.clip(t - self.brake_time, 0.0, ramp)
+            down = clip(t - self.brake_time, 0.0, ramp)
             out = out + down / 2 + ramp / (2 * math.pi) * np.sin(math.pi * down / ramp)
         return out
 
@@ -65,14 +68,14 @@ class BaseMotion:
 
     def speed_factor(self, t) -> np.ndarray:
         """The base's velocity at t as a share of `velocity` (0 at rest, 1 at full speed)."""
-        t = np.asarray(t, dtype=float)
+        t = times(t)
         ramp = self.ramp_s
         if ramp == 0.0:
             return np.zeros_like(t)
-        up = 0.5 * (1 - np.cos(math.pi * np.clip((t + ramp) / ramp, 0.0, 1.0)))
+        up = 0.5 * (1 - np.cos(math.pi * clip((t + ramp) / ramp, 0.0, 1.0)))
         if self.stop_at is None:
             return up
-        down = 0.5 * (1 + np.cos(math.pi * np.clip((t - self.brake_time) / ramp, 0.0, 1.0)))
+        down = 0.5 * (1 + np.cos(math.pi * clip((t - self.brake_time) / ramp, 0.0, 1.0)))
         return np.where(t < self.brake_time, up, down)
 
     def velocity_at(self, t) -> np.ndarray:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dgrasp.arrays import clip, times
 from dgrasp.profiles import Profile, drawn, make_profile
 
 
@@ -39,7 +40,7 @@ class SpeedProfile:
         return math.nan if self.run is None else self.run.first_change
 
     def speed_at(self, t):
-        t = np.asarray(t, dtype=float)
+        t = times(t)
         if self.run is not None:
             out = np.where(t < 0, self._ramp_speed(t), self.run.speed(t))
             return out if t.ndim else float(out)
@@ -50,15 +51,15 @@ class SpeedProfile:
     def _ramp_speed(self, t):
         if self.ramp <= 0:
             return np.where(t >= 0, self.speed, 0.0)
-        u = np.clip((t + self.ramp) / self.ramp, 0.0, 1.0)
+        u = clip((t + self.ramp) / self.ramp, 0.0, 1.0)
         return self.speed * 0.5 * (1.0 - np.cos(np.pi * u))
 
     def distance(self, t):
-        t = np.asarray(t, dtype=float)
+        t = times(t)
         after = self.speed * np.maximum(t, 0.0) if self.run is None else self.run.distance(t)
         if self.ramp <= 0:
             return after if t.ndim else float(after)
-        tau = np.clip(t + self.ramp, 0.0, self.ramp)
+        tau = clip(t + self.ramp, 0.0, self.ramp)
         in_ramp = 0.5 * self.speed * (tau - self.ramp / np.pi * np.sin(np.pi * tau / self.ramp))
         return in_ramp - 0.5 * self.speed * self.ramp + after
 

@@ -13,8 +13,8 @@ DAMPING = 0.01  # damped least squares: λ (m, rad)
 def weighted_inverse(J: np.ndarray, v_max: np.ndarray, damping: float = DAMPING) -> np.ndarray:
     """The pseudo-inverse that moves each joint in proportion to its velocity limit (least norm of qd / v_max),
     damped: J⁺ = W Jᵀ (J W Jᵀ + λ² I)⁻¹ with W = diag(v_max²). Smooth in J."""
-    W = np.diag(np.asarray(v_max, dtype=float) ** 2)
-    return W @ J.T @ np.linalg.inv(J @ W @ J.T + damping**2 * np.eye(J.shape[0]))
+    JW = J * np.asarray(v_max, dtype=float) ** 2  # J W: column j scaled by W_jj
+    return JW.T @ np.linalg.inv(JW @ J.T + damping**2 * np.eye(J.shape[0]))
 
 
 def least_peak_velocity(J: np.ndarray, twist: np.ndarray, v_max: np.ndarray) -> np.ndarray:
@@ -52,17 +52,19 @@ def nearest_velocity(J, twist, v_max, a_max, qd_now, margin: float = 0.95) -> np
     if J.shape[1] <= J.shape[0]:
         return qd0 if peak_ratio(qd0, v_max) <= margin else None
     n = np.linalg.svd(J)[2][-1]
-    w = 1.0 / a_max**2
-    alpha = -float(np.sum(w * n * (qd0 - qd_now)) / np.sum(w * n * n))
-    with np.errstate(divide="ignore"):
-        a, b = (-margin * v_max - qd0) / n, (margin * v_max - qd0) / n
+    wn = 1.0 / a_max**2 * n
+    alpha = -float((wn * (qd0 - qd_now)).sum() / (wn * n).sum())
+    bound = margin * v_max
     moving = np.abs(n) > 1e-12
-    if np.any(~moving & (np.abs(qd0) > margin * v_max)):
+    if not moving.all() and (np.abs(qd0[~moving]) > bound[~moving]).any():
         return None
-    lo, hi = np.max(np.minimum(a, b)[moving], initial=-np.inf), np.min(np.maximum(a, b)[moving], initial=np.inf)
+    q0, nm, vm = qd0[moving], n[moving], bound[moving]
+    a, b = (-vm - q0) / nm, (vm - q0) / nm
+    lo = float(np.minimum(a, b).max()) if len(nm) else -np.inf
+    hi = float(np.maximum(a, b).min()) if len(nm) else np.inf
     if lo > hi:
         return None
-    return qd0 + float(np.clip(alpha, lo, hi)) * n
+    return qd0 + min(max(alpha, lo), hi) * n
 
 
 def peak_ratio(qd: np.ndarray, v_max: np.ndarray) -> float:

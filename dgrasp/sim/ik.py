@@ -43,6 +43,7 @@ class IKSolver:
             "jointRanges": (self.upper - self.lower).tolist(),
         }
         self._damping = [1e-3] * len(self.movable)
+        self._zeros = [0.0] * len(self.movable)
         self.calls = 0  # solve() calls made: what the compute ledger must have charged
         self.jacobians = 0
         self.last_wall_s = 0.0
@@ -54,19 +55,20 @@ class IKSolver:
 
     def set_arm(self, q: np.ndarray) -> None:
         """Put the kinematic arm at joints q (rad), at rest: one call for all joints."""
-        self.client.resetJointStatesMultiDof(self.body, self.arm, [[float(v)] for v in q])
+        self.client.resetJointStatesMultiDof(self.body, self.arm, [[v] for v in np.asarray(q, dtype=float).tolist()])
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """The grasp frame's geometric Jacobian at arm joints q: (6, dof), rows linear (m/rad) then angular (1),
         columns the arm joints, in the table frame."""
         start = time.perf_counter()
         self.set_arm(q)
-        full = [self.client.getJointState(self.body, j)[0] for j in self.movable]
-        zeros = [0.0] * len(self.movable)
-        lin, ang = self.client.calculateJacobian(self.body, self.ee, [0.0, 0.0, 0.0], full, zeros, zeros)
+        full = self.rest.copy()  # the fingers never move on this client: only the arm's joints are set
+        full[self.arm_slots] = q
+        zeros = self._zeros
+        lin, ang = self.client.calculateJacobian(self.body, self.ee, [0.0, 0.0, 0.0], full.tolist(), zeros, zeros)
         self.jacobians += 1
         self.last_wall_s = time.perf_counter() - start
-        return np.vstack([np.asarray(lin), np.asarray(ang)])[:, self.arm_slots]
+        return np.array([*lin, *ang])[:, self.arm_slots]
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Grasp-frame position (m) and quaternion (x, y, z, w) for arm joints q, in the table frame."""

@@ -60,7 +60,7 @@ class VelocityServo:
         room_up = np.maximum(lim.upper - RANGE_MARGIN - self.q, 0.0)
         room_down = np.maximum(self.q - lim.lower - RANGE_MARGIN, 0.0)
         a = MARGIN * lim.a_max
-        return np.clip(qd, -np.sqrt(2 * a * room_down), np.sqrt(2 * a * room_up))
+        return np.minimum(np.maximum(qd, -np.sqrt(2 * a * room_down)), np.sqrt(2 * a * room_up))  # np.clip's result
 
     def step(self) -> tuple[np.ndarray, np.ndarray]:
         """Advance the commanded joints by one physics step; returns this step's (q, qd) targets."""
@@ -78,8 +78,8 @@ class VelocityServo:
         # and again joint by joint, within the full acceleration limit: the common scaling may have left a joint too
         # fast to stop before its range ends (a joint that reaches it stops dead: measured peaks of 2.7x the limit)
         step = lim.a_max * dt
-        self.qd = np.clip(self._braking(qd), self.qd - step, self.qd + step)
-        self.q = np.clip(self.q + self.qd * dt, lim.lower, lim.upper)
+        self.qd = np.minimum(np.maximum(self._braking(qd), self.qd - step), self.qd + step)
+        self.q = np.minimum(np.maximum(self.q + self.qd * dt, lim.lower), lim.upper)
         self.ledger.charge_servo(time.perf_counter() - start)
         return self.q.copy(), self.qd.copy()
 
