@@ -23,6 +23,7 @@ ELONGATION = 1.5  # a footprint has a principal axis when its spread along it is
 LIFT_SAFETY = 1.5  # the grip's friction must hold this many times the object's weight
 GRIP_SLACK = 0.01  # m: a closing direction whose pads touch this much inside the object's width there is preferred
 PAD_HALF = (0.008, 0.008)  # m: half a finger pad's width (across the closing line) and height
+SWEEP_STEP = 0.001  # m between the positions along the motion of a grasp's sweep
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,9 @@ class Grasp:
     carrier surface (m); `height` the object's height (m); `half` the footprint's half-extents along the grasp
     frame's x axis and along the closing direction (m); `symmetric` a four-fold footprint (the cube), which any
     quarter turn grasps, so the grasp yaw follows the path's heading; `grip` the pads' opening when they first touch
-    the object through its centre (m): the close is timed by `width` (the pads meet the widest part as the object
-    arrives), and `grip` tells a waist.
+    the object through its centre (m), narrower than `width` at a waist; `sweep` the (s, reach) of the material that
+    passes the pads as the object moves across the closing line (sweep_reach), by which a waiting hand times its
+    close (dgrasp/closing.py).
     """
 
     angle: float
@@ -46,6 +48,7 @@ class Grasp:
     symmetric: bool = False
     axis: float = float("nan")  # the footprint's long axis in the object frame (rad, mod π); NaN when it has none
     grip: float = float("nan")  # the pads' opening at first touch through the centre (m, grip_width)
+    sweep: tuple[tuple[float, float], ...] = ()  # (s, reach) of the material passing the pads (m, sweep_reach)
 
     @property
     def yaw_offset(self) -> float:
@@ -145,7 +148,8 @@ def synthesize(
         angle = float(angles[i])
         width = float(2 * symmetric_extent(hull, angles[i : i + 1])[0])
         across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
-        return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grips[i])
+        sweep = sweep_reach(pieces, angle, bottom + z - PAD_HALF[1])
+        return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grips[i], sweep)
     return Ungraspable("no closing direction that fits brings the finger pads onto the object")
 
 
@@ -167,6 +171,42 @@ def grip_width(parts, angle: float, z: float) -> float:
         if len(polygon):
             reach = max(reach, float(np.abs(polygon @ u).max()))
     return 2 * reach
+
+
+def sweep_reach(parts, angle: float, z_low: float, step: float = SWEEP_STEP) -> tuple[tuple[float, float], ...]:
+    """(s, reach) pairs: for positions s along the motion axis (m, object frame, a grid through 0), the farthest
+    reach along the closing line (m, either side) of the material within PAD_HALF[0] of s along the motion, from
+    every convex piece that rises above `z_low` (the fingertips; lower ones pass beneath); 0 where there is none."""
+    c = np.array([math.cos(angle), math.sin(angle)])
+    m = np.array([-c[1], c[0]])
+    polygons = [convex_hull_2d(p) for p in parts if np.asarray(p)[:, 2].max() > z_low]
+    polygons = [p for p in polygons if len(p) >= 3]
+    extent = max((float(np.abs(p @ m).max()) for p in polygons), default=0.0) + PAD_HALF[0]
+    n = math.ceil(extent / step)
+    s = np.arange(-n, n + 1) * step
+    reach = np.zeros(len(s))
+    for polygon in polygons:
+        reach = np.maximum(reach, _band_reach(polygon @ m, polygon @ c, s, PAD_HALF[0]))
+    return tuple(zip(s.tolist(), reach.tolist(), strict=True))
+
+
+def _band_reach(pm: np.ndarray, pc: np.ndarray, s: np.ndarray, half: float) -> np.ndarray:
+    """max |c| over a convex polygon (vertex coordinates pm along the motion, pc along the closing line) within
+    `half` of each s along the motion (0 where it is not): at a vertex inside the band or where an edge crosses
+    one of the band's two lines."""
+    inside = np.abs(pm[None, :] - s[:, None]) <= half
+    best = np.where(inside, np.abs(pc)[None, :], 0.0).max(axis=1)
+    qm, qc = np.roll(pm, -1), np.roll(pc, -1)
+    for line in (s - half, s + half):
+        u = (line[:, None] - pm[None, :]) / np.where(qm != pm, qm - pm, np.inf)[None, :]
+        crossing = (u >= 0) & (u <= 1) & (qm != pm)[None, :]
+        best = np.maximum(best, np.where(crossing, np.abs(pc + u * (qc - pc)), 0.0).max(axis=1))
+    return best
+
+
+def clip_to_band(polygon: np.ndarray, axis: np.ndarray, centre: float, half: float) -> np.ndarray:
+    """The part of a convex polygon within `half` of `centre` along the unit vector `axis` (m)."""
+    return _clip(_clip(polygon, axis, centre + half), -axis, half - centre)
 
 
 def _clip(polygon: np.ndarray, normal: np.ndarray, limit: float) -> np.ndarray:

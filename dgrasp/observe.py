@@ -45,6 +45,8 @@ class _Observer:
 class GroundTruthObserver(_Observer):
     """The object's true (x, y) from the simulator, plus Gaussian noise of `noise_std` metres per coordinate."""
 
+    yaw_period = 2 * math.pi  # the object frame's yaw, a whole turn
+
     def __init__(self, world, spec, rng: np.random.Generator):
         super().__init__(spec.observer.rate_hz)
         self.noise_std, self.rng = spec.observer.noise_std, rng
@@ -75,6 +77,8 @@ class CameraObserver(_Observer):
     window that does not show it at all). Each frame costs `frame_s` of sim time (compute_time model) or its
     measured render-and-locate wall time.
     """
+
+    yaw_period = math.pi  # from the top face's long axis: which end is which is not seen
 
     def __init__(self, world, spec, rng: np.random.Generator):
         from dgrasp.sim.camera import Camera, camera_pose
@@ -171,6 +175,11 @@ class CameraObserver(_Observer):
 
 
 OBSERVERS = {"ground_truth": GroundTruthObserver, "camera": CameraObserver}
+
+
+def yaw_period(observer_type: str) -> float:
+    """The period of the yaws an observer type reports (rad): 2π, or π when it cannot tell an object's ends apart."""
+    return OBSERVERS[observer_type].yaw_period
 
 
 def make_observer(spec, rng: np.random.Generator, world):

@@ -96,6 +96,19 @@ def test_tracking_waits_for_the_pads_to_reach_a_waisted_objects_grip():
     assert row.success, (row.failure_reason, row.detail)
 
 
+@pytest.mark.parametrize(("index", "direction"), [(209, 1), (209, -1), (559, -1), (954, -1), (392, -1)])
+def test_the_waiting_hand_closes_when_the_passing_material_allows(index, direction):
+    """The intercept controller's close is timed by the material that passes its pads (dgrasp/closing.py). Timed by
+    the width, as before, the pads of these four reached the object only after it had gone on, or met a wider part
+    first: both trials here dropped (and 0–3 of 10 at seed 4242); a T's bar (209), a bar over a base below the
+    fingertips (559), a cross (954), a block with a step (392)."""
+    sets = ["path.speed=0.2", "object.shape=random_urdf", f"object.index={index}", "object.scale=0.6"]
+    spec = load_spec(LINEAR, [*sets, f"path.direction={direction}"])
+    for trial in range(2):
+        row = run_trial(spec, trial)
+        assert row.success, (trial, row.failure_reason, row.detail)
+
+
 @pytest.mark.parametrize("controller", ["intercept", "track"])
 def test_an_object_wider_than_the_opening_is_refused_before_the_trial(controller):
     spec = load_spec(LINEAR, ["object.shape=cuboid", "object.dims=[0.09,0.09,0.05]", f"controller.type={controller}"])

@@ -143,9 +143,9 @@ class Controller(ABC):
 
     def take_grasp(self, robot, to_grip: bool = False) -> bool:
         """Adopt the robot's synthesised grasp of the object (dgrasp/grasp.py): `grasp`, `t_gripper` (until the
-        fingers reach the object's width; with `to_grip`, for a hand that holds the object centred, until the pads
-        reach its grip where that is narrower) and the yaw estimator `yaws`. False, the trial finished as
-        `ungraspable`, when there is none."""
+        fingers reach the object's width; with `to_grip`, until the pads reach its grip where that is narrower: for
+        a hand that holds the object centred, and as the longest close a waiting hand may need) and the yaw
+        estimator `yaws`. False, the trial finished as `ungraspable`, when there is none."""
         from dgrasp.grasp import Ungraspable
         from dgrasp.predict.yaw import YawOffset
         from dgrasp.timing import gripper_close_time

@@ -3,7 +3,8 @@ environment's step results and the robot's charged kinematics).
 
 observe → converge → plan (charged; the world runs while it thinks) → move above the intercept → descend → wait,
 re-timing the close from new observations and shifting the gripper when the predicted crossing point moves →
-close t_gripper before the object's arrival → squeeze → plan the lift (charged) → lift → hold.
+close when the passing object's material allows (closing.py; t_gripper before its arrival for the cube and other
+shapes that are as wide at the grasp point as anywhere) → squeeze → plan the lift (charged) → lift → hold.
 
 When the prediction moves beyond what the wait can absorb (replan.py: the object would come before the gripper is
 down, or pass beside it), the controller re-plans from where the arm is (up to planner.max_replans times): at the
@@ -12,8 +13,11 @@ end of the transfer instead of descending, or, once down, by lifting back to the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from dgrasp.closing import CloseSchedule, close_schedule
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
 from dgrasp.controllers.reference import SYMMETRY
 from dgrasp.controllers.refine import ArrivalRefiner
@@ -22,8 +26,10 @@ from dgrasp.failures import Failure
 from dgrasp.intercept import InterceptPlan, InterceptPlanner
 from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
 from dgrasp.motion import PREGRASP_YAW
+from dgrasp.observe import yaw_period
 from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
+from dgrasp.predict.yaw import headings
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
@@ -49,6 +55,7 @@ class InterceptController(Controller):
         self.plans = self.candidates = self.feasible = 0
         self.plan_wall = 0.0
         self.refiner: ArrivalRefiner | None = None
+        self.schedule: CloseSchedule | None = None  # when to close, from entering WAITING
         self.lift = None
         self.replans = 0  # commitments after the first
         self.replan_due = ""  # why the committed plan no longer holds ("": it does)
@@ -70,7 +77,7 @@ class InterceptController(Controller):
 
     def reset(self, robot, first: StepResult):
         self.robot = robot
-        if not self.take_grasp(robot):
+        if not self.take_grasp(robot, to_grip=True):  # the planner keeps time for the longest close (to the grip)
             return None
         self.hold_q = np.asarray(robot.q_pregrasp, dtype=float)
         self.planner = self._planner(robot)
@@ -212,22 +219,46 @@ class InterceptController(Controller):
         self.phase = Phase.WAITING
         c = self.plan.chosen
         self.refiner = ArrivalRefiner(self.spec, self.predictor, self.robot, c.t, c.xy, self.plan.payload)
+        self.schedule = self._closing_schedule(c.t)
         return False
+
+    def _closing_schedule(self, t_arrive: float) -> CloseSchedule:
+        """When to close on the passing object (dgrasp/closing.py), from its predicted speed and direction at the
+        arrival and its latest observed yaw; the cube's rule, t_gripper before the arrival, for a symmetric grasp."""
+        width_rule = CloseSchedule(self.t_gripper, self.t_gripper)
+        if self.grasp.symmetric or not self.grasp.sweep:
+            return width_rule
+        ts = np.array([t_arrive - 0.01, t_arrive + 0.01])
+        speed = float(np.linalg.norm(np.diff(self.predictor.predict(ts), axis=0)) / 0.02)
+        heading = float(headings(self.predictor.predict, ts[:1] + 0.01)[0])
+        g = self.spec.gripper
+        schedule = close_schedule(self.grasp.sweep, speed, self._leading(heading), g.max_opening, g.velocity)
+        return schedule or width_rule
+
+    def _leading(self, heading: float) -> int:
+        """Which side of the object (along the grasp frame's x axis) meets the fingers first: +1 (its +s side), −1,
+        or 0 when its yaw is not seen or seen only modulo a half turn."""
+        samples = self.yaws.samples if self.yaws is not None else ()
+        if not samples or yaw_period(self.spec.observer.type) < 2 * math.pi:
+            return 0
+        motion_axis = samples[-1][1] + self.grasp.angle + math.pi / 2  # the object frame's +s, table frame
+        along = math.cos(heading - motion_axis)
+        return 0 if abs(along) < 0.5 else (1 if along > 0 else -1)
 
     def _waiting(self, t: float, out: list) -> bool:
         refiner = self.refiner
-        move = refiner.refine(t, self.hold_q, moving=t < self.motion_end, t_gripper=self.t_gripper)
+        move = refiner.refine(t, self.hold_q, moving=t < self.motion_end, t_gripper=self.schedule.lead)
         if move is not None:
             motion, start = move
             self._follow(motion, start, out)
-        if t >= refiner.t_arrive - self.t_gripper - EPS and not t < self.motion_end:
+        if t >= refiner.t_arrive - self.schedule.lead - EPS and not t < self.motion_end:
             if self._check(t):
                 return self._lift_to_replan(t, out)
             refiner.t_arrival_refined = refiner.t_arrive
             self.phase, self.stage = Phase.CLOSING, "squeeze"
             g = self.spec.gripper
             out += [Perceive(False), SetGripper(0.0, g.velocity / 2, g.force)]
-            self.until = t + self.t_gripper
+            self.until = t + self.schedule.duration
             return False
         return True
 
@@ -244,7 +275,8 @@ class InterceptController(Controller):
         self.checked = p.n
         c = self.plan.chosen
         guess = self.refiner.t_arrive if self.phase == Phase.WAITING else c.t
-        seen = drift(p.predict, c.xy, guess, ready, self.t_gripper, lateral_tolerance(spec), LATE_CLOSE)
+        lead = self.schedule.lead if self.phase == Phase.WAITING else self.t_gripper
+        seen = drift(p.predict, c.xy, guess, ready, lead, lateral_tolerance(spec), LATE_CLOSE)
         if seen.broken and float(p.uncertainty(np.array([seen.t_arrive]))[0]) <= CHECK_STD:
             self.replan_due = seen.broken
         return bool(self.replan_due)

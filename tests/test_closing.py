@@ -1,0 +1,103 @@
+"""When a waiting hand closes on a passing object (dgrasp/closing.py) and the sweep it is timed by (grasp.sweep_reach):
+analytic cases, and a brute-force simulation of the closing pads over the moving profile as the oracle."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dgrasp.closing import CloseSchedule, close_schedule
+from dgrasp.grasp import PAD_HALF, SWEEP_STEP, sweep_reach
+
+OPENING, VELOCITY, SPEED = 0.08, 0.1, 0.2  # m, m/s (both fingers), m/s: the Panda's gripper, a belt at 0.2 m/s
+
+
+def box(x0, x1, y0, y1, z0=0.0, z1=0.05) -> np.ndarray:
+    """A box piece's vertices (m): closing along x (angle 0), the motion along y."""
+    return np.array([[x, y, z] for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)])
+
+
+def tee() -> list[np.ndarray]:
+    """A T: a 2 cm bar along the motion (y from −2 to +4 cm) with a 5.6 cm crossbar at y ≈ −2.5 cm, its −s side."""
+    return [box(-0.01, 0.01, -0.02, 0.04), box(-0.028, 0.028, -0.031, -0.019)]
+
+
+def brute_first_touch(sweep, speed, leading, start, dt=2e-5):
+    """When (s before the arrival) fingers that start closing at `start` first touch material, on a fine time grid:
+    at time τ the pads are `gap` apart over the object's s = leading·speed·τ (−inf: never)."""
+    s, reach = np.array(sweep).T
+    taus = np.arange(start, -1.0, -dt)
+    at = leading * speed * taus
+    i = np.clip(np.rint((at - s[0]) / SWEEP_STEP).astype(int), 0, len(s) - 1)
+    gap = OPENING - VELOCITY * (start - taus)
+    hit = (np.abs(s[i] - at) <= SWEEP_STEP / 2 + 1e-12) & (reach[i] > 0) & (gap <= 2 * reach[i])
+    return float(taus[np.argmax(hit)]) if hit.any() else -math.inf
+
+
+def test_a_box_has_a_flat_sweep_and_closes_by_its_width():
+    sweep = sweep_reach([box(-0.015, 0.015, -0.03, 0.03)], 0.0, z_low=0.01)
+    s, reach = np.array(sweep).T
+    assert s[len(s) // 2] == 0.0 and np.allclose(s, -s[::-1])
+    inside = np.abs(s) <= 0.03 + PAD_HALF[0] + 1e-9
+    assert np.allclose(reach[inside], 0.015) and np.all(reach[~inside] == 0.0)
+    for leading in (1, -1, 0):
+        schedule = close_schedule(sweep, SPEED, leading, OPENING, VELOCITY)
+        assert schedule.lead == pytest.approx((OPENING - 0.03) / VELOCITY, abs=1e-12)
+        assert schedule.contact == pytest.approx(0.0, abs=1e-12)
+
+
+def test_pieces_below_the_fingertips_pass_beneath():
+    parts = [box(-0.01, 0.01, -0.04, 0.04, 0.0, 0.06), box(-0.028, 0.028, -0.045, -0.035, 0.0, 0.01)]
+    assert max(r for _, r in sweep_reach(parts, 0.0, z_low=0.02)) == pytest.approx(0.01)
+    assert max(r for _, r in sweep_reach(parts, 0.0, z_low=0.005)) == pytest.approx(0.028)
+
+
+def test_a_trailing_crossbar_lets_the_fingers_reach_the_bar_at_the_arrival():
+    sweep = sweep_reach(tee(), 0.0, z_low=0.01)
+    schedule = close_schedule(sweep, SPEED, +1, OPENING, VELOCITY)  # +s leads: the bar first, the crossbar last
+    assert schedule.lead == pytest.approx((OPENING - 0.02) / VELOCITY, abs=1e-9)  # to the bar's 2 cm
+    assert schedule.contact == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_leading_crossbar_is_held_where_it_trails_off_just_before_the_arrival():
+    sweep = sweep_reach(tee(), 0.0, z_low=0.01)
+    schedule = close_schedule(sweep, SPEED, -1, OPENING, VELOCITY)  # −s leads: the crossbar first
+    # the oracle: that start's first touch is where the schedule says
+    assert brute_first_touch(sweep, SPEED, -1, schedule.lead) == pytest.approx(-schedule.contact, abs=2e-4)
+    # the pads close to the crossbar's 5.6 cm as its trailing edge passes them, 1 cm ahead of the grasp point
+    assert schedule.duration == pytest.approx((OPENING - 0.056) / VELOCITY, abs=1e-9)
+    assert -schedule.contact * SPEED == pytest.approx(0.019 - PAD_HALF[0], abs=SWEEP_STEP)
+    # timed for the bar at the arrival, they would meet the crossbar's middle, further ahead
+    assert brute_first_touch(sweep, SPEED, -1, (OPENING - 0.02) / VELOCITY) > -schedule.contact + 0.02
+
+
+def test_not_knowing_which_side_leads_takes_the_worse():
+    sweep = sweep_reach(tee(), 0.0, z_low=0.01)
+    either = close_schedule(sweep, SPEED, 0, OPENING, VELOCITY)
+    s, reach = np.array(sweep).T
+    mirrored = tuple(zip(s.tolist(), np.maximum(reach, reach[::-1]).tolist(), strict=True))
+    assert either == close_schedule(mirrored, SPEED, 1, OPENING, VELOCITY)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_schedule_touches_where_the_brute_force_oracle_does(seed):
+    rng = np.random.default_rng(seed)
+    parts = [
+        box(-w, w, y, y + length)
+        for w, y, length in zip(
+            rng.uniform(0.005, 0.03, 4), rng.uniform(-0.04, 0.02, 4), rng.uniform(0.005, 0.03, 4), strict=True
+        )
+    ]
+    sweep = sweep_reach(parts, 0.0, z_low=0.01)
+    for leading in (1, -1):
+        schedule = close_schedule(sweep, SPEED, leading, OPENING, VELOCITY)
+        if schedule is None:
+            continue
+        assert isinstance(schedule, CloseSchedule)
+        assert brute_first_touch(sweep, SPEED, leading, schedule.lead) == pytest.approx(-schedule.contact, abs=2e-4)
+
+
+def test_no_material_no_schedule():
+    assert close_schedule(((-0.001, 0.0), (0.0, 0.0), (0.001, 0.0)), SPEED, 1, OPENING, VELOCITY) is None
