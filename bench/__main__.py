@@ -168,19 +168,31 @@ def bench_camera_frames(frames: int = 24) -> list[dict]:
     ]
 
 
-def bench_workers(per_worker: int) -> list[dict]:
+def bench_workers(per_worker: int, rounds: int = 3) -> list[dict]:
+    """Trials per second on 1 and 2 worker processes, in alternating rounds (the machine's load drifts: measured
+    one after the other, the ratio moved between 1.81 and 1.96 on the same code)."""
     spec_json = load_spec(LINEAR).model_dump_json()
-    rates = {}
-    for workers in (1, 2):
-        jobs_ = [runner.Job(str(i), _trial_job, (spec_json, i)) for i in range(per_worker * workers)]
-        start = time.perf_counter()
-        done = runner.run_jobs(jobs_, workers=workers)
-        rates[workers] = len(done) / (time.perf_counter() - start)
-    note = f"{per_worker} trials per worker, pool start-up included"
+    done, wall = {1: 0, 2: 0}, {1: 0.0, 2: 0.0}
+    ratios = []
+    share = max(1, per_worker // rounds)
+    for r in range(rounds):
+        rate = {}
+        for workers in (1, 2):
+            first = (r * 3 + workers) * 1000
+            jobs_ = [runner.Job(str(i), _trial_job, (spec_json, first + i)) for i in range(share * workers)]
+            start = time.perf_counter()
+            n = len(runner.run_jobs(jobs_, workers=workers))
+            seconds = time.perf_counter() - start
+            done[workers], wall[workers] = done[workers] + n, wall[workers] + seconds
+            rate[workers] = n / seconds
+        ratios.append(rate[2] / rate[1])
+    rates = {w: done[w] / wall[w] for w in (1, 2)}
+    note = f"{rounds} alternating rounds of {share} trials per worker, pool start-up included"
+    spread = f"rounds: {', '.join(f'{x:.2f}' for x in ratios)}"
     return [
         row("trials/s, 1 worker", rates[1], "trials/s", note),
         row("trials/s, 2 workers", rates[2], "trials/s", note),
-        row("speed-up, 2 workers vs 1", rates[2] / rates[1], "x"),
+        row("speed-up, 2 workers vs 1", rates[2] / rates[1], "x", spread),
     ]
 
 
@@ -240,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         lambda: bench_camera_trials(2, 3 if quick else 6),
         bench_camera_frames,
         bench_ik,
-        lambda: bench_workers(30 if quick else 80),
+        lambda: bench_workers(30 if quick else 90),
         lambda: bench_rss(args.rss_trials or (200 if quick else 2000)),
         lambda: bench_gym(3, 2 if quick else 4),
     ]
