@@ -98,6 +98,7 @@ class CameraObserver(_Observer):
         self.seen: tuple[float, np.ndarray] | None = None  # (t, centre or rough position) of the last that showed it
         self.renders = {"window": 0, "coarse": 0, "full": 0}
         self.pixels = 0
+        self.views = self._views(world)
 
     def observe(self, world) -> Observation | None:
         self.next_t += self.period
@@ -110,12 +111,22 @@ class CameraObserver(_Observer):
             self.occluded += sighting.reason == "occluded"
             self.out_of_view += sighting.reason != "occluded"
             return None
-        x, y = sighting.position[:2]
+        x, y = (sighting.position if self.views is None else self.views.centre(sighting))[:2]
         if self.noise_std > 0:
             x, y = np.array([x, y]) + self.rng.normal(0.0, self.noise_std, 2)
         truth = world.object_state().position
         self.errors.append(float(np.hypot(x - truth[0], y - truth[1])))
         return Observation(world.t, float(x), float(y), world.t + cost, self._yaw(world, sighting))
+
+    def _views(self, world):
+        """The object's rendered views (dgrasp/sim/views.py), by which a sighting's top-face centre becomes the body's
+        origin; None for the cube (its top is above its centre) and an object that no grasp fits."""
+        from dgrasp.grasp import Grasp
+        from dgrasp.sim.views import object_views
+
+        if not isinstance(world.grasp, Grasp) or world.grasp.symmetric:
+            return None
+        return object_views(world, self.camera, self.surfaces)
 
     @staticmethod
     def _yaw(world, sighting) -> float:

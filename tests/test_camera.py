@@ -137,3 +137,45 @@ def test_a_camera_trial_watched_for_pictures_is_the_same_trial():
     spec = with_overrides(load_spec(EXPERIMENTS / "smoke.yaml"), ["observer.type=camera", "observer.noise_std=0"])
     plain, watched = run_trial(spec, 1), run_trial(spec, 1, watch=lambda world, view: None)
     assert plain.frames > 10 and row_differences(plain.row(), watched.row()) == []
+
+
+@pytest.mark.parametrize(
+    ("sets", "before_mm"),
+    [
+        (["object.shape=mesh", "object.urdf=duck_vhacd.urdf"], 16.2),
+        (["object.shape=random_urdf", "object.index=559", "object.scale=0.6"], 27.1),
+        (["object.shape=random_urdf", "object.index=782", "object.scale=0.6"], 7.1),
+    ],
+)
+def test_objects_whose_top_is_off_their_centre_are_located_from_their_views(sets, before_mm):
+    """The camera's top-face centre is off the body's origin by `before_mm` on average for these (the duck's head
+    is its top); the views of the object's own model (dgrasp/sim/views.py) take that offset off. The oracle is the
+    simulator's pose, at 10 points of the belt and 3 yaws each."""
+    from dgrasp.observe import make_observer
+
+    spec = load_spec(EXPERIMENTS / "linear.yaml", [*sets, "observer.type=camera", "observer.noise_std=0"])
+    rng, errors = np.random.default_rng(1), []
+    with World(spec, visual=True) as world:
+        world.carrier.update = lambda t: None
+        world.arm.reset(world.model.ready)
+        observer = make_observer(spec, np.random.default_rng(0), world)
+        c = world.client
+        pos, quat = c.getBasePositionAndOrientation(world.object)
+        for y in np.linspace(-0.4, 0.5, 10):
+            for yaw in rng.uniform(0, 2 * np.pi, 3):
+                turned = c.multiplyTransforms([0, 0, 0], c.getQuaternionFromEuler([0, 0, yaw]), [0, 0, 0], quat)[1]
+                c.resetBasePositionAndOrientation(world.object, [0.6, y, pos[2]], turned)
+                observer.located, observer.seen = [], None  # each placement is a new sighting
+                seen = observer.observe(world)
+                truth = c.getBasePositionAndOrientation(world.object)[0]
+                errors.append(np.hypot(seen.x - truth[0], seen.y - truth[1]))
+    assert np.mean(errors) < 0.003 < before_mm / 1000 and np.max(errors) < 0.006
+
+
+def test_a_signature_turned_back_is_itself_and_its_spread_turns_as_a_tensor():
+    from dgrasp.sim.views import turned
+
+    signature = np.array([0.01, -0.004, 3e-4, 1e-4, 2e-4])
+    np.testing.assert_allclose(turned(turned(signature, 0.7), -0.7), signature, atol=1e-15)
+    quarter = turned(signature, np.pi / 2)  # x → y, y → −x: the offset turns, xx and yy swap, xy changes sign
+    np.testing.assert_allclose(quarter, [0.004, 0.01, 2e-4, -1e-4, 3e-4], atol=1e-15)

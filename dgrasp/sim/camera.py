@@ -3,9 +3,10 @@
 The object is found by its segmentation mask; its pixels are lifted to the table frame through the depth buffer
 and the inverse of projection × view (PyBullet's matrices are column-major). The centre is the centroid of the
 top face (the lifted points within TOP_BAND of the highest), minus half the object's height: the mean of all
-visible points is biased by millimetres to centimetres towards the camera. A frame in which the object is out
-of view, cut by the image border, or touched by another body's pixels (occluded, e.g. by the arm) yields no
-observation.
+visible points is biased by millimetres to centimetres towards the camera. The top face's centre is the body's
+centre for a cube; for other shapes the observer takes the offset of its top off its views (dgrasp/sim/views.py).
+A frame in which the object is out of view, cut by the image border, or touched by another body's pixels (occluded,
+e.g. by the arm) yields no observation.
 
 A frame may cover a `Window` of the image only: a narrow frustum (the projection cropped to the window) rendered
 at the image's own pixel density, so that its pixels are the full frame's pixels there and cost a fraction.
@@ -22,6 +23,7 @@ from dgrasp.grasp import principal_axis
 
 TOP_BAND = 0.002  # lifted points this close to the highest belong to the top face (m)
 MIN_PIXELS = 12  # fewer object pixels than this: not seen
+SIGNATURE_SCALE = 0.02  # m: a view signature's covariance terms are divided by it, to weigh like its offsets
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,9 @@ class Sighting:
     reason: str = ""
     rough: np.ndarray | None = None
     axis: float = float("nan")  # the top face's long axis (rad, mod π, table frame); NaN when it has none
+    # the top face's centre minus the visible points' mean (x, y, m) and their covariance (xx, xy, yy, m²) over
+    # SIGNATURE_SCALE (m): what dgrasp/sim/views.py tells the object's views apart by
+    signature: np.ndarray | None = None
 
 
 class Camera:
@@ -196,7 +201,16 @@ class Camera:
         weight = np.sum((points[top] - np.asarray(self.pose.eye)) ** 2, axis=1)
         centre = np.average(points[top], axis=0, weights=weight)
         centre[2] -= size / 2
-        return Sighting(centre, n, rough=rough, axis=principal_axis(points[top], weights=weight))
+        axis = principal_axis(points[top], weights=weight)
+        return Sighting(centre, n, rough=rough, axis=axis, signature=self._signature(points, centre))
+
+    def _signature(self, points: np.ndarray, centre: np.ndarray) -> np.ndarray:
+        """Sighting.signature of a located object's visible points (N, 3) and top-face centre (m)."""
+        weight = np.sum((points - np.asarray(self.pose.eye)) ** 2, axis=1)
+        mean = np.average(points[:, :2], axis=0, weights=weight)
+        d = points[:, :2] - mean
+        cov = (d * weight[:, None]).T @ d / weight.sum()
+        return np.array([*(centre[:2] - mean), cov[0, 0], cov[0, 1], cov[1, 1]]) / [1, 1, *[SIGNATURE_SCALE] * 3]
 
 
 def _edges_touched(mask: np.ndarray) -> list[str]:

@@ -15,6 +15,8 @@ pixels in the window are the same; a frame costs ~7× less).
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pybullet as pb
 
@@ -99,6 +101,19 @@ class PerceptionScene:
             raise ValueError(f"perception copy: body {body} has visual geometry type {kind}")
         pos, orn = source.getBasePositionAndOrientation(body)
         return self.client.createMultiBody(0.0, -1, self.client.createVisualShape(kind, **args), pos, orn)
+
+    @contextlib.contextmanager
+    def arm_hidden(self):
+        """Draw nothing of the arm inside the block (renders of the object alone)."""
+        c = self.client
+        for link in self._colors:
+            c.changeVisualShape(self.arm, link, rgbaColor=(1.0, 1.0, 1.0, 0.0))
+        try:
+            yield
+        finally:
+            for link, rgba in self._colors.items():
+                if self._shown.get(link, True):
+                    c.changeVisualShape(self.arm, link, rgbaColor=rgba)
 
     def sync(self, world) -> None:
         """Copy the world's body poses and the arm's base pose and joints (m, rad) into the copy."""

@@ -1,0 +1,92 @@
+"""Where an object's centre is, from where its top face appears: views of the object's own model, rendered once.
+
+The camera locates the centre of an object's top face (dgrasp/sim/camera.py). That is the centre of a cube, but for
+an object whose top is not above its centre of mass (a duck's head, a bar standing on a base) it is centimetres
+off. Before its first frame of such an object, the camera renders the object alone at the point it looks at, at
+VIEW_YAWS yaws of a whole turn, in the perception copy: each view gives the top face's offset from the body's origin
+and the view's signature (Sighting.signature: where the top face lies among the visible points, and their spread).
+A frame's sighting takes the offset of the view whose signature is nearest its own. Views are kept per process for
+each object and camera pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+VIEW_YAWS = 36  # views over a whole turn, 10° apart
+
+_VIEWS: dict[tuple, ObjectViews] = {}
+
+
+@dataclass(frozen=True)
+class ObjectViews:
+    """`offsets` (n, 2): each view's top-face centre minus the body's origin (m, table frame); `signatures` (n, 5)
+    the views' Sighting.signature; `yaws` (n,) their object yaws (rad); `eye` the camera's (x, y) and `bearing` the
+    direction from it to where the views were rendered (rad)."""
+
+    offsets: np.ndarray
+    signatures: np.ndarray
+    yaws: np.ndarray
+    eye: tuple[float, float]
+    bearing: float
+
+    def centre(self, sighting) -> np.ndarray:
+        """The body's origin (m, table frame; z as the sighting's) from a sighting of the object. The camera sees an
+        object elsewhere from another bearing: as a view turned by the difference, so the sighting's signature is
+        turned back before it is matched, and the view's offset turned with it."""
+        out = np.array(sighting.position, dtype=float)
+        turn = math.atan2(out[1] - self.eye[1], out[0] - self.eye[0]) - self.bearing
+        nearest = int(np.argmin(np.linalg.norm(self.signatures - turned(sighting.signature, -turn), axis=1)))
+        out[:2] -= _rotation(turn) @ self.offsets[nearest]
+        return out
+
+
+def turned(signature: np.ndarray, angle: float) -> np.ndarray:
+    """A Sighting.signature as it would be with the scene turned by `angle` (rad) about z."""
+    r = _rotation(angle)
+    xx, xy, yy = signature[2:]
+    cov = r @ np.array([[xx, xy], [xy, yy]]) @ r.T
+    return np.array([*(r @ signature[:2]), cov[0, 0], cov[0, 1], cov[1, 1]])
+
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def object_views(world, camera, surfaces) -> ObjectViews:
+    """The views of `world`'s object through `camera` (rendered in the world's perception copy, the arm hidden)."""
+    key = (world.spec.object.model_dump_json(), camera.pose, world.surface_z)
+    if key not in _VIEWS:
+        _VIEWS[key] = _render_views(world, camera, surfaces)
+    return _VIEWS[key]
+
+
+def _render_views(world, camera, surfaces) -> ObjectViews:
+    scene = world.perception()
+    c = scene.client
+    x, y = camera.pose.target[:2]
+    z = world.surface_z + world.rest_z
+    offsets, signatures, yaws = [], [], []
+    with scene.arm_hidden():
+        for k in range(VIEW_YAWS):
+            yaw = 2 * math.pi * k / VIEW_YAWS
+            turn = c.getQuaternionFromEuler([0.0, 0.0, yaw])
+            c.resetBasePositionAndOrientation(
+                world.object, [x, y, z], c.multiplyTransforms([0, 0, 0], turn, [0, 0, 0], world.rest_quat)[1]
+            )
+            sighting = camera.locate(camera.capture(rgb=False), world.object, world.spec.object.size, surfaces)
+            if sighting.position is None:
+                continue
+            offsets.append(np.asarray(sighting.position[:2]) - (x, y))
+            signatures.append(sighting.signature)
+            yaws.append(yaw)
+    world.perception()  # back to the world's poses
+    if not offsets:
+        raise RuntimeError(f"the camera sees no view of the object at {camera.pose.target}")
+    ex, ey = camera.pose.eye[:2]
+    bearing = math.atan2(y - ey, x - ex)
+    return ObjectViews(np.array(offsets), np.array(signatures), np.array(yaws), (ex, ey), bearing)
