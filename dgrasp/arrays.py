@@ -16,5 +16,6 @@ def times(t):
 
 
 def clip(x, lo, hi):
-    """np.clip(x, lo, hi)'s result (for x without NaN), for scalars without its overhead."""
+    """np.clip(x, lo, hi)'s result (for x without NaN; where x is ±0 at a bound of 0 the zero's sign may differ,
+    which no sum or product that follows can tell), for scalars without np.clip's overhead."""
     return np.minimum(np.maximum(x, lo), hi)

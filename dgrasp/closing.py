@@ -16,12 +16,13 @@ before the arrival (τ > 0) or after it (τ < 0), in s.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-MAX_SHIFT = 0.4  # s: the starts tried, either side of the one that meets the arrival's material at the arrival
 START_STEP = 0.001  # s between the starts tried
+MIN_SPEED = 1e-3  # m/s: an object slower than this does not pass the fingers
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,10 @@ class CloseSchedule:
 def close_schedule(sweep, speed: float, leading: int, opening: float, velocity: float) -> CloseSchedule | None:
     """The close of fingers open `opening` (m), closing at `velocity` (m/s, both together), whose first touch of
     the object passing at `speed` (m/s) is nearest its arrival, with its +s side leading (`leading` +1), its −s side
-    (−1) or either (0: the worse of the two). Starts within MAX_SHIFT of the one that reaches the arrival's material
-    at the arrival are tried, START_STEP apart; None when none of them touches material."""
+    (−1) or either (0: the worse of the two). Every start that touches some material first is tried, START_STEP
+    apart; None when none touches material (or the object does not pass: speed below MIN_SPEED)."""
+    if speed < MIN_SPEED:
+        return None
     s, reach = np.array(sweep, dtype=float).T
     if leading == 0:
         reach = np.maximum(reach, reach[::-1])  # the grid is symmetric about 0
@@ -49,10 +52,17 @@ def close_schedule(sweep, speed: float, leading: int, opening: float, velocity: 
         s = -s
     tau, need = s / speed, 2 * reach  # each sample is between the pads from τ − half to τ + half (s before arrival)
     half = abs(s[1] - s[0]) / speed / 2 if len(s) > 1 else 0.0
+    solid = need > 0
+    if not solid.any():
+        return None
     centre = int(np.argmin(np.abs(tau)))
     first = tau[centre] + (opening - need[centre]) / velocity
-    n = round(MAX_SHIFT / START_STEP)
-    starts = first + np.arange(-n, n + 1) * START_STEP  # offset 0 exactly among them
+    # a start earlier than the latest bound touches the leading material as it enters, as that one does; one later
+    # than the earliest touches nothing
+    reach_at = tau[solid] + (opening - need[solid]) / velocity
+    lo = math.floor((reach_at.min() - half - first) / START_STEP)
+    hi = math.ceil((reach_at.max() + half - first) / START_STEP)
+    starts = first + np.arange(lo, hi + 1) * START_STEP  # offset 0 (`first`) exactly among them
     touches = first_touches(tau, need, half, starts, opening, velocity)
     if not np.isfinite(touches).any():
         return None

@@ -18,6 +18,8 @@ from dgrasp.interface import Observation
 
 
 class _Observer:
+    yaw_period = math.pi  # the yaw an observer reports, at worst modulo a half turn (rad)
+
     def __init__(self, rate_hz: float):
         self.period = 1.0 / rate_hz
         self.next_t = 0.0
@@ -120,7 +122,8 @@ class CameraObserver(_Observer):
 
     def _views(self, world):
         """The object's rendered views (dgrasp/sim/views.py), by which a sighting's top-face centre becomes the body's
-        origin; None for the cube (its top is above its centre) and an object that no grasp fits."""
+        origin; None for the cube (its top is above its centre), an object that no grasp fits, and a camera that sees
+        none of its views."""
         from dgrasp.grasp import Grasp
         from dgrasp.sim.views import object_views
 

@@ -101,3 +101,45 @@ def test_the_schedule_touches_where_the_brute_force_oracle_does(seed):
 
 def test_no_material_no_schedule():
     assert close_schedule(((-0.001, 0.0), (0.0, 0.0), (0.001, 0.0)), SPEED, 1, OPENING, VELOCITY) is None
+
+
+def test_every_start_that_can_touch_first_is_tried():
+    """A 6.8 mm stem at the grasp point behind a 6 cm block that leads, at 0.5 m/s: the start nearest the arrival
+    lies further than 0.4 s from the one that meets the stem at the arrival (a window that stopped there ended on
+    the block's leading edge, 6.8 cm ahead)."""
+    parts = [box(-0.0034, 0.0034, -0.03, 0.01), box(-0.03, 0.03, 0.01, 0.05)]
+    sweep = sweep_reach(parts, 0.0, z_low=0.01)
+    schedule = close_schedule(sweep, 0.5, 1, OPENING, VELOCITY)
+    assert brute_first_touch(sweep, 0.5, 1, schedule.lead) == pytest.approx(-schedule.contact, abs=2e-4)
+    assert abs(schedule.contact) * 0.5 < 0.02
+
+
+def test_an_object_that_does_not_pass_has_no_schedule():
+    sweep = sweep_reach([box(-0.015, 0.015, -0.03, 0.03)], 0.0, z_low=0.01)
+    assert close_schedule(sweep, 0.0, 1, OPENING, VELOCITY) is None
+
+
+def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
+    """On a turntable the object turns with its heading: its latest yaw and the heading at that time tell which side
+    leads; the heading at the arrival, a second later, does not."""
+    from types import SimpleNamespace
+
+    from dgrasp.controllers import make_controller
+    from dgrasp.predict.yaw import YawOffset
+    from dgrasp.spec import load_spec
+    from tests.conftest import EXPERIMENTS
+
+    controller = make_controller(load_spec(EXPERIMENTS / "circular.yaml"))
+    r, omega, t_seen = 0.2, 1.5, 2.0  # m, rad/s, s: 0.3 m/s on the circle
+
+    def predict(ts):
+        ts = np.atleast_1d(ts)
+        return r * np.stack([np.cos(omega * ts), np.sin(omega * ts)], axis=1)
+
+    controller.predictor = SimpleNamespace(predict=predict)
+    controller.grasp = SimpleNamespace(angle=0.3)
+    for side in (1, -1):  # the object's +s axis along the motion, or against it
+        heading = omega * t_seen + np.pi / 2
+        controller.yaws = YawOffset(0.0)
+        controller.yaws.update(t_seen, heading - controller.grasp.angle - np.pi / 2 + (0 if side > 0 else np.pi))
+        assert controller._leading() == side

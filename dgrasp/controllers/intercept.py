@@ -30,6 +30,7 @@ from dgrasp.observe import yaw_period
 from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.setup import predictor_for
 from dgrasp.predict.yaw import headings
+from dgrasp.timing import gripper_close_time
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
@@ -223,26 +224,28 @@ class InterceptController(Controller):
         return False
 
     def _closing_schedule(self, t_arrive: float) -> CloseSchedule:
-        """When to close on the passing object (dgrasp/closing.py), from its predicted speed and direction at the
-        arrival and its latest observed yaw; the cube's rule, t_gripper before the arrival, for a symmetric grasp."""
-        width_rule = CloseSchedule(self.t_gripper, self.t_gripper)
+        """When to close on the passing object (dgrasp/closing.py), from its predicted speed at the arrival and the
+        side that leads; t_gripper before the arrival (the cube's rule) for a symmetric grasp, and the width's time
+        when no close touches the object (it does not pass)."""
         if self.grasp.symmetric or not self.grasp.sweep:
-            return width_rule
+            return CloseSchedule(self.t_gripper, self.t_gripper)
+        g = self.spec.gripper
         ts = np.array([t_arrive - 0.01, t_arrive + 0.01])
         speed = float(np.linalg.norm(np.diff(self.predictor.predict(ts), axis=0)) / 0.02)
-        heading = float(headings(self.predictor.predict, ts[:1] + 0.01)[0])
-        g = self.spec.gripper
-        schedule = close_schedule(self.grasp.sweep, speed, self._leading(heading), g.max_opening, g.velocity)
-        return schedule or width_rule
+        schedule = close_schedule(self.grasp.sweep, speed, self._leading(), g.max_opening, g.velocity)
+        width = gripper_close_time(g.max_opening, self.grasp.width, g.velocity)
+        return schedule or CloseSchedule(width, width)
 
-    def _leading(self, heading: float) -> int:
+    def _leading(self) -> int:
         """Which side of the object (along the grasp frame's x axis) meets the fingers first: +1 (its +s side), −1,
-        or 0 when its yaw is not seen or seen only modulo a half turn."""
+        or 0 when its yaw is not seen or seen only modulo a half turn. From the latest observed yaw and the
+        predicted heading at that observation's time: a carrier that turns the object turns it with its heading."""
         samples = self.yaws.samples if self.yaws is not None else ()
         if not samples or yaw_period(self.spec.observer.type) < 2 * math.pi:
             return 0
-        motion_axis = samples[-1][1] + self.grasp.angle + math.pi / 2  # the object frame's +s, table frame
-        along = math.cos(heading - motion_axis)
+        t, yaw = samples[-1]
+        heading = float(headings(self.predictor.predict, np.array([t]))[0])
+        along = math.cos(heading - (yaw + self.grasp.angle + math.pi / 2))  # the object frame's +s, table frame
         return 0 if abs(along) < 0.5 else (1 if along > 0 else -1)
 
     def _waiting(self, t: float, out: list) -> bool:

@@ -18,7 +18,7 @@ import numpy as np
 
 VIEW_YAWS = 36  # views over a whole turn, 10° apart
 
-_VIEWS: dict[tuple, ObjectViews] = {}
+_VIEWS: dict[tuple, ObjectViews | None] = {}
 
 
 @dataclass(frozen=True)
@@ -57,15 +57,16 @@ def _rotation(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def object_views(world, camera, surfaces) -> ObjectViews:
-    """The views of `world`'s object through `camera` (rendered in the world's perception copy, the arm hidden)."""
+def object_views(world, camera, surfaces) -> ObjectViews | None:
+    """The views of `world`'s object through `camera` (rendered in the world's perception copy, the arm hidden);
+    None when the camera sees none of them."""
     key = (world.spec.object.model_dump_json(), camera.pose, world.surface_z)
     if key not in _VIEWS:
         _VIEWS[key] = _render_views(world, camera, surfaces)
     return _VIEWS[key]
 
 
-def _render_views(world, camera, surfaces) -> ObjectViews:
+def _render_views(world, camera, surfaces) -> ObjectViews | None:
     scene = world.perception()
     c = scene.client
     x, y = camera.pose.target[:2]
@@ -85,8 +86,8 @@ def _render_views(world, camera, surfaces) -> ObjectViews:
             signatures.append(sighting.signature)
             yaws.append(yaw)
     world.perception()  # back to the world's poses
-    if not offsets:
-        raise RuntimeError(f"the camera sees no view of the object at {camera.pose.target}")
+    if not offsets:  # the camera does not see its target: sightings stay as located
+        return None
     ex, ey = camera.pose.eye[:2]
     bearing = math.atan2(y - ey, x - ex)
     return ObjectViews(np.array(offsets), np.array(signatures), np.array(yaws), (ex, ey), bearing)
