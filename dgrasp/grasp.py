@@ -165,9 +165,7 @@ def grip_width(parts, angle: float, z: float) -> float:
         p = np.asarray(part, dtype=float)
         if not (p[:, 2].min() < z + PAD_HALF[1] and p[:, 2].max() > z - PAD_HALF[1]):
             continue
-        polygon = convex_hull_2d(p)
-        for sign in (1.0, -1.0):  # clip to the band: across·x <= PAD_HALF and −across·x <= PAD_HALF
-            polygon = _clip(polygon, sign * across, PAD_HALF[0])
+        polygon = clip_to_band(convex_hull_2d(p), across, 0.0, PAD_HALF[0])
         if len(polygon):
             reach = max(reach, float(np.abs(polygon @ u).max()))
     return 2 * reach

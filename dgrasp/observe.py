@@ -172,7 +172,8 @@ class CameraObserver(_Observer):
         frame = camera.capture(rgb=False, window=window)
         self.renders["window" if window is not None else "coarse" if camera is self.coarse else "full"] += 1
         self.pixels += frame.depth.size
-        return camera.locate(frame, world.object, self.spec.object.size, self.surfaces, min_pixels)
+        signature = self.views is not None  # matched against the object's views
+        return camera.locate(frame, world.object, self.spec.object.size, self.surfaces, min_pixels, signature)
 
     def _keep(self, t: float, sighting):
         """Remember where a frame showed the object (its centre, else its visible part) before returning it."""

@@ -171,12 +171,19 @@ class Camera:
         return (world[:3] / world[3]).T
 
     def locate(
-        self, frame: Frame, body: int, size: float, surfaces: tuple[int, ...] = (), min_pixels: int | None = None
+        self,
+        frame: Frame,
+        body: int,
+        size: float,
+        surfaces: tuple[int, ...] = (),
+        min_pixels: int | None = None,
+        signature: bool = False,
     ) -> Sighting:
         """The object's centre from a frame (see the module docstring), or a reason it is not seen. `surfaces` are
         the bodies the object may rest on or stand before (table, carrier): bordering them is not occlusion. A
         window frame whose object touches an edge of the window inside the image says "cut by the window". With
-        `min_pixels` below MIN_PIXELS, a frame with that many object pixels has at least a `rough` position."""
+        `min_pixels` below MIN_PIXELS, a frame with that many object pixels has at least a `rough` position. With
+        `signature`, a located object's Sighting carries its view's signature too."""
         mask = frame.segmentation == body
         n = int(mask.sum())
         if n < (MIN_PIXELS if min_pixels is None else min_pixels):
@@ -202,7 +209,8 @@ class Camera:
         centre = np.average(points[top], axis=0, weights=weight)
         centre[2] -= size / 2
         axis = principal_axis(points[top], weights=weight)
-        return Sighting(centre, n, rough=rough, axis=axis, signature=self._signature(points, centre))
+        view = self._signature(points, centre) if signature else None
+        return Sighting(centre, n, rough=rough, axis=axis, signature=view)
 
     def _signature(self, points: np.ndarray, centre: np.ndarray) -> np.ndarray:
         """Sighting.signature of a located object's visible points (N, 3) and top-face centre (m)."""

@@ -24,12 +24,11 @@ _VIEWS: dict[tuple, ObjectViews | None] = {}
 @dataclass(frozen=True)
 class ObjectViews:
     """`offsets` (n, 2): each view's top-face centre minus the body's origin (m, table frame); `signatures` (n, 5)
-    the views' Sighting.signature; `yaws` (n,) their object yaws (rad); `eye` the camera's (x, y) and `bearing` the
-    direction from it to where the views were rendered (rad)."""
+    the views' Sighting.signature; `eye` the camera's (x, y) and `bearing` the direction from it to where the views
+    were rendered (rad)."""
 
     offsets: np.ndarray
     signatures: np.ndarray
-    yaws: np.ndarray
     eye: tuple[float, float]
     bearing: float
 
@@ -71,7 +70,7 @@ def _render_views(world, camera, surfaces) -> ObjectViews | None:
     c = scene.client
     x, y = camera.pose.target[:2]
     z = world.surface_z + world.rest_z
-    offsets, signatures, yaws = [], [], []
+    offsets, signatures = [], []
     with scene.arm_hidden():
         for k in range(VIEW_YAWS):
             yaw = 2 * math.pi * k / VIEW_YAWS
@@ -79,15 +78,15 @@ def _render_views(world, camera, surfaces) -> ObjectViews | None:
             c.resetBasePositionAndOrientation(
                 world.object, [x, y, z], c.multiplyTransforms([0, 0, 0], turn, [0, 0, 0], world.rest_quat)[1]
             )
-            sighting = camera.locate(camera.capture(rgb=False), world.object, world.spec.object.size, surfaces)
+            frame = camera.capture(rgb=False)
+            sighting = camera.locate(frame, world.object, world.spec.object.size, surfaces, signature=True)
             if sighting.position is None:
                 continue
             offsets.append(np.asarray(sighting.position[:2]) - (x, y))
             signatures.append(sighting.signature)
-            yaws.append(yaw)
     world.perception()  # back to the world's poses
     if not offsets:  # the camera does not see its target: sightings stay as located
         return None
     ex, ey = camera.pose.eye[:2]
     bearing = math.atan2(y - ey, x - ex)
-    return ObjectViews(np.array(offsets), np.array(signatures), np.array(yaws), (ex, ey), bearing)
+    return ObjectViews(np.array(offsets), np.array(signatures), (ex, ey), bearing)
