@@ -81,6 +81,21 @@ def test_ik_is_verified_by_forward_kinematics(ik):
     assert not far.success and far.position_error > 0.1
 
 
+def test_ik_gives_up_on_a_target_just_out_of_reach_once_it_stalls(ik, monkeypatch):
+    """A target 33 mm beyond reach (one the tracking controller's meet search tries at 1 m/s) is reported
+    unreachable after a few calls, missing by what 20 calls would miss; a reachable one converges as before."""
+    import dgrasp.sim.ik as ik_module
+
+    seed, target = np.asarray(PANDA.ready), (0.612, -0.729, 0.105)
+    stopped, calls = ik.solve(target, -1.56, seed), ik_module.STALL_CALLS
+    monkeypatch.setattr(ik_module, "STALL_CALLS", 10**6)
+    patient = ik.solve(target, -1.56, seed)
+    assert not stopped.success and not patient.success
+    assert patient.iterations == 2 * 20 and stopped.iterations <= 2 * (calls + 2)
+    assert stopped.position_error == pytest.approx(patient.position_error, rel=0.01)
+    assert stopped.position_error > 0.01
+
+
 @pytest.fixture(scope="module")
 def sweep_points():
     from dgrasp.sim.tpose import SweepContext

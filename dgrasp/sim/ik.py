@@ -15,6 +15,12 @@ from dgrasp.motion import IKResult, timed_out_answer
 from dgrasp.sim.arm import load_robot, new_client
 from dgrasp.sim.robots import RobotModel, down_quaternion
 
+# A re-call that shrinks the position error by less than this fraction has stalled; after STALL_CALLS such calls in a
+# row the target is out of reach (measured: misses of 17-50 mm stay within 1 % from the third call on, while the
+# slowest solve that succeeds still shrinks its error by 5 % a call).
+STALL_GAIN = 0.01
+STALL_CALLS = 3
+
 
 class IKSolver:
     """Inverse kinematics on a kinematic shadow client of its own: the simulated arm is never disturbed.
@@ -117,14 +123,16 @@ class IKSolver:
         )
         q = np.asarray(sol)[self.arm_slots]
         pos_err = ang_err = np.inf
-        iterations = 1
+        iterations = stalled = 0
         while True:
+            iterations += 1
             pos, orn = self.forward(q)
-            pos_err = float(np.linalg.norm(pos - target))
+            before, pos_err = pos_err, float(np.linalg.norm(pos - target))
             ang_err = quaternion_angle(orn, quat)
             converged = pos_err < self.tol and ang_err < self.angle_tol
+            stalled = stalled + 1 if self.tol <= pos_err > (1 - STALL_GAIN) * before else 0
             out_of_time = timeout is not None and time.perf_counter() - start > timeout
-            if converged or iterations >= max_iterations or out_of_time:
+            if converged or iterations >= max_iterations or out_of_time or stalled >= STALL_CALLS:
                 break
             sol = self.client.calculateInverseKinematics(
                 self.body,
@@ -136,7 +144,6 @@ class IKSolver:
                 residualThreshold=1e-7,
             )
             q = np.asarray(sol)[self.arm_slots]
-            iterations += 1
         within = bool(np.all(q >= self.arm_lower) and np.all(q <= self.arm_upper))
         return IKResult(q, pos_err, ang_err, bool(converged and within), iterations, 0.0, yaw)
 
