@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgrasp import evaluate, plots, render, report, runner, sweep
+from dgrasp import evaluate, pictures, plots, report, runner, sweep
 from dgrasp.spec import load_spec
 
 EXPERIMENTS = Path("experiments")
@@ -233,41 +233,14 @@ def run_study(study: Study, where: Where) -> None:
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 
-# One animation per path type (trial 0, the evaluation's seed) and the picture of the setup, in results/figures/.
-ANIMATIONS = ("linear.yaml", "circular.yaml", "sinusoidal.yaml")
-ANIMATION_SIZE, ANIMATION_FPS = (480, 360), 15.0  # ~0.15 MB a GIF (the limit for the repository is 3 MB)
-SCENE_SPEC = "linear.yaml"
-
-
-def run_media(results: Path = RESULTS) -> None:
-    """results/figures/scene.png and trial_<path>.gif (both deterministic: the same bytes on a rerun)."""
-    figures = results / "figures"
-    scene = render.write_scene(load_spec(EXPERIMENTS / SCENE_SPEC), figures / "scene.png")
-    print(f"\n{scene} written", flush=True)
-    for name in ANIMATIONS:
-        spec = load_spec(EXPERIMENTS / name)
-        width, height = ANIMATION_SIZE
-        out = figures / f"trial_{spec.path.type}.gif"
-        info = render.render_trial(spec, 0, out, fps=ANIMATION_FPS, width=width, height=height)
-        print(render.summary_text(info), flush=True)
-
-
-def run_object_figure(results: Path = RESULTS) -> Path:
-    """results/figures/objects.png: every object of the object study from above with its grasp."""
-    from dgrasp.figures.objects import plot_object_grasps
-    from dgrasp.grasp import convex_hull_2d
-    from dgrasp.sim.objects import object_grasp, rest_vertices
-
+def run_media(results: Path, workers: int, objects: bool = True) -> None:
+    """scene.png, the trial GIFs and (with `objects`) objects.png of the object study, on `workers` processes."""
     named = {
         **OBJECT_SETS,
         **{f"random {i:03d}": (*RANDOM_SETS[:1], f"object.index={i}", RANDOM_SETS[2]) for i in RANDOM_INDICES},
     }
-    items = []
-    for name, sets in named.items():
-        spec = load_spec(EXPERIMENTS / "linear.yaml", sets)
-        items.append((name, convex_hull_2d(rest_vertices(spec.object)), object_grasp(spec)))
-    fig = plot_object_grasps(items, load_spec(EXPERIMENTS / "linear.yaml").gripper.max_opening)
-    return plots.save_figure(fig, results / "figures" / "objects")[0]
+    for line in pictures.draw_pictures(results, workers, named if objects else None):
+        print(line, flush=True)
 
 
 def run_figures(results: Path = RESULTS, workers: int = 1) -> None:
@@ -367,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     workers = args.workers or runner.default_workers()
     if args.media_only:
-        run_media(where.results)
+        run_media(where.results, workers, objects=False)
         try:
             run_figures(where.results, workers)
         except plots.NoResultsError as exc:
@@ -380,8 +353,7 @@ def main(argv: list[str] | None = None) -> int:
     for study in studies:
         run_study(study, where)
     if not (args.full or args.only):
-        run_media(where.results)
-        print(f"{run_object_figure(where.results)} written", flush=True)
+        run_media(where.results, workers)
     run_figures(where.results, workers)
     print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0

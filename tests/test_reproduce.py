@@ -75,3 +75,14 @@ def test_measured_costs_lists_each_run_folder_in_the_order_it_ran(tmp_path):
         "| b | 2 | 25 | 90 |",
         "| all runs | | | 99 (first start to last end: 100) |",
     ]
+
+
+def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeypatch):
+    from dgrasp import pictures
+
+    monkeypatch.setattr(pictures, "ANIMATIONS", ())  # the GIFs take seconds each; the scene and objects suffice
+    named = {"cuboid": reproduce.OBJECT_SETS["cuboid"], "duck": reproduce.OBJECT_SETS["duck"]}
+    lines = {n: pictures.draw_pictures(tmp_path / str(n), n, named) for n in (1, 2)}
+    assert [line.endswith("written") for line in lines[2]] == [True, True]
+    for name in ("scene.png", "objects.png", "objects.pdf"):
+        assert (tmp_path / "1" / "figures" / name).read_bytes() == (tmp_path / "2" / "figures" / name).read_bytes()
