@@ -26,7 +26,9 @@ class IKSolver:
     """Inverse kinematics on a kinematic shadow client of its own: the simulated arm is never disturbed.
 
     PyBullet's calculateInverseKinematics can miss by centimetres in one call; the solver re-calls it from its own
-    answer until forward kinematics confirms the pose within `tol`, and reports a miss as unreachable.
+    answer until forward kinematics confirms the pose within `tol`, and reports a miss as unreachable: after
+    `max_iterations` calls, or once the calls have stalled (STALL_CALLS in a row each shrinking the miss by less than
+    STALL_GAIN).
     """
 
     def __init__(self, model: RobotModel, tol: float = 1e-4, angle_tol: float = 1e-3):
