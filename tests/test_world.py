@@ -96,6 +96,22 @@ def test_ik_gives_up_on_a_target_just_out_of_reach_once_it_stalls(ik, monkeypatc
     assert stopped.position_error > 0.01
 
 
+def test_ik_keeps_going_on_a_target_at_the_edge_of_reach(ik):
+    """A miss that creeps down by under 1 % a call, close to tol, is not a stall: this target of a sinusoid trial
+    (track, 0.2 m/s) is reached at the 14th call, 0.09998 mm off."""
+    target = (0.8545421917074193, 0.4725107406670648, 0.105)
+    seed = [
+        0.36569523220044,
+        -0.36490115889938,
+        -0.37145753622750,
+        -2.64473501678043,
+        -0.17383870390747,
+        2.29522087414252,
+    ]
+    answer = ik.solve(target, 2.340765958401767, np.array([*seed, -0.6528435132901846]), both_yaws=False)
+    assert answer.success and answer.iterations == 14
+
+
 @pytest.fixture(scope="module")
 def sweep_points():
     from dgrasp.sim.tpose import SweepContext

@@ -15,11 +15,13 @@ from dgrasp.motion import IKResult, timed_out_answer
 from dgrasp.sim.arm import load_robot, new_client
 from dgrasp.sim.robots import RobotModel, down_quaternion
 
-# A re-call that shrinks the position error by less than this fraction has stalled; after STALL_CALLS such calls in a
-# row the target is out of reach (measured: misses of 17-50 mm stay within 1 % from the third call on, while the
-# slowest solve that succeeds still shrinks its error by 5 % a call).
+# A re-call that shrinks a miss of more than STALL_FLOOR × tol by less than STALL_GAIN has stalled; after STALL_CALLS
+# such calls in a row the target is out of reach. Measured: misses of 7-85 mm stay within 1 % from the third call
+# on; a target at the edge of reach may creep to within tol by 1 % a call (0.14 -> 0.0999 mm in 14 calls), which is
+# why misses under STALL_FLOOR × tol never count as stalled.
 STALL_GAIN = 0.01
 STALL_CALLS = 3
+STALL_FLOOR = 10.0
 
 
 class IKSolver:
@@ -27,8 +29,8 @@ class IKSolver:
 
     PyBullet's calculateInverseKinematics can miss by centimetres in one call; the solver re-calls it from its own
     answer until forward kinematics confirms the pose within `tol`, and reports a miss as unreachable: after
-    `max_iterations` calls, or once the calls have stalled (STALL_CALLS in a row each shrinking the miss by less than
-    STALL_GAIN).
+    `max_iterations` calls, or once the calls have stalled (STALL_CALLS in a row each shrinking a miss of over
+    STALL_FLOOR × tol by less than STALL_GAIN).
     """
 
     def __init__(self, model: RobotModel, tol: float = 1e-4, angle_tol: float = 1e-3):
@@ -132,7 +134,7 @@ class IKSolver:
             before, pos_err = pos_err, float(np.linalg.norm(pos - target))
             ang_err = quaternion_angle(orn, quat)
             converged = pos_err < self.tol and ang_err < self.angle_tol
-            stalled = stalled + 1 if self.tol <= pos_err > (1 - STALL_GAIN) * before else 0
+            stalled = stalled + 1 if STALL_FLOOR * self.tol < pos_err > (1 - STALL_GAIN) * before else 0
             out_of_time = timeout is not None and time.perf_counter() - start > timeout
             if converged or iterations >= max_iterations or out_of_time or stalled >= STALL_CALLS:
                 break
