@@ -235,11 +235,9 @@ def run_study(study: Study, where: Where) -> None:
 
 def run_media(results: Path, workers: int, objects: bool = True) -> None:
     """scene.png, the trial GIFs and (with `objects`) objects.png of the object study, on `workers` processes."""
-    named = {
-        **OBJECT_SETS,
-        **{f"random {i:03d}": (*RANDOM_SETS[:1], f"object.index={i}", RANDOM_SETS[2]) for i in RANDOM_INDICES},
-    }
-    for line in pictures.draw_pictures(results, workers, named if objects else None):
+    randoms = {f"random {i:03d}": (*RANDOM_SETS[:1], f"object.index={i}", RANDOM_SETS[2]) for i in RANDOM_INDICES}
+    print(flush=True)
+    for line in pictures.draw_pictures(results, workers, {**OBJECT_SETS, **randoms} if objects else None):
         print(line, flush=True)
 
 

@@ -78,11 +78,15 @@ def test_measured_costs_lists_each_run_folder_in_the_order_it_ran(tmp_path):
 
 
 def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeypatch):
+    """Two forked workers first (nothing cached in this process yet), then one: the same files and lines."""
     from dgrasp import pictures
 
     monkeypatch.setattr(pictures, "ANIMATIONS", ())  # the GIFs take seconds each; the scene and objects suffice
     named = {"cuboid": reproduce.OBJECT_SETS["cuboid"], "duck": reproduce.OBJECT_SETS["duck"]}
-    lines = {n: pictures.draw_pictures(tmp_path / str(n), n, named) for n in (1, 2)}
-    assert [line.endswith("written") for line in lines[2]] == [True, True]
+    lines = {n: pictures.draw_pictures(tmp_path / str(n), n, named) for n in (2, 1)}
+    assert [line.replace(str(tmp_path / "2"), "DIR") for line in lines[2]] == [
+        line.replace(str(tmp_path / "1"), "DIR") for line in lines[1]
+    ]
+    assert lines[1] == [f"{tmp_path / '1' / 'figures' / name} written" for name in ("scene.png", "objects.png")]
     for name in ("scene.png", "objects.png", "objects.pdf"):
         assert (tmp_path / "1" / "figures" / name).read_bytes() == (tmp_path / "2" / "figures" / name).read_bytes()

@@ -81,35 +81,35 @@ def test_ik_is_verified_by_forward_kinematics(ik):
     assert not far.success and far.position_error > 0.1
 
 
-def test_ik_gives_up_on_a_target_just_out_of_reach_once_it_stalls(ik, monkeypatch):
-    """A target 33 mm beyond reach (one the tracking controller's meet search tries at 1 m/s) is reported
-    unreachable after a few calls, missing by what 20 calls would miss; a reachable one converges as before."""
+EDGE_SEED = (0.3656952322, -0.3649011589, -0.3714575362, -2.6447350168, -0.1738387039, 2.2952208741, -0.6528435133)
+TARGETS = {  # (position, yaw, seed): met by the tracking controller's meet search and a sinusoid trial's servo
+    "33 mm out of reach": ((0.612, -0.729, 0.105), -1.56, PANDA.ready),
+    "at the edge of reach": ((0.8545421917074193, 0.4725107406670648, 0.105), 2.340765958401767, EDGE_SEED),
+    "within reach": ((0.6, 0.2, 0.1), -np.pi / 2, PANDA.ready),
+}
+
+
+@pytest.mark.parametrize("name", list(TARGETS))
+def test_ik_gives_up_only_where_more_calls_would_not_reach(ik, monkeypatch, name):
+    """The stall exit (three calls in a row gaining under 1 % on a miss over 1 mm) changes no answer that more calls
+    would find: against the same solve without it, the same success, joints and yaw. A target 33 mm out of reach
+    is given up after a few calls, not 20 per yaw, missing by what 20 would miss; one at the edge of reach, whose miss
+    creeps down by under 1 % a call near tol, is not given up."""
     import dgrasp.sim.ik as ik_module
 
-    seed, target = np.asarray(PANDA.ready), (0.612, -0.729, 0.105)
-    stopped, calls = ik.solve(target, -1.56, seed), ik_module.STALL_CALLS
+    position, yaw, seed = TARGETS[name]
+    quick = ik.solve(position, yaw, np.asarray(seed, dtype=float))
     monkeypatch.setattr(ik_module, "STALL_CALLS", 10**6)
-    patient = ik.solve(target, -1.56, seed)
-    assert not stopped.success and not patient.success
-    assert patient.iterations == 2 * 20 and stopped.iterations <= 2 * (calls + 2)
-    assert stopped.position_error == pytest.approx(patient.position_error, rel=0.01)
-    assert stopped.position_error > 0.01
-
-
-def test_ik_keeps_going_on_a_target_at_the_edge_of_reach(ik):
-    """A miss that creeps down by under 1 % a call, close to tol, is not a stall: this target of a sinusoid trial
-    (track, 0.2 m/s) is reached at the 14th call, 0.09998 mm off."""
-    target = (0.8545421917074193, 0.4725107406670648, 0.105)
-    seed = [
-        0.36569523220044,
-        -0.36490115889938,
-        -0.37145753622750,
-        -2.64473501678043,
-        -0.17383870390747,
-        2.29522087414252,
-    ]
-    answer = ik.solve(target, 2.340765958401767, np.array([*seed, -0.6528435132901846]), both_yaws=False)
-    assert answer.success and answer.iterations == 14
+    patient = ik.solve(position, yaw, np.asarray(seed, dtype=float))
+    assert quick.success == patient.success and quick.yaw == patient.yaw
+    if patient.success:
+        np.testing.assert_array_equal(quick.q, patient.q)
+        assert quick.iterations == patient.iterations
+    else:
+        assert quick.iterations < patient.iterations // 2
+        assert quick.position_error == pytest.approx(patient.position_error, rel=0.01)
+    if name != "at the edge of reach":  # that one is reached 0.09998 mm off (tol 0.1 mm): either way on another build
+        assert quick.success == (name == "within reach")
 
 
 @pytest.fixture(scope="module")

@@ -98,8 +98,9 @@ class IKSolver:
         """Arm joints that put the grasp frame at `position` (m) pointing down with its x axis at `yaw` (rad).
 
         The gripper is symmetric, so yaw and yaw + π are both tried and the answer nearer `seed` is kept. `seed`
-        (arm joints) is the start and the null-space rest pose. Each try stops after `max_iterations` re-calls,
-        or once `timeout` wall seconds have passed if given.
+        (arm joints) is the start and the null-space rest pose. Each try stops after `max_iterations` calls, once
+        they have stalled (see the class), or once `timeout` wall seconds have passed if given. A miss reports the
+        error of its last call: for a stalled one, within about 1 % of what more calls would miss.
         """
         start = time.perf_counter()
         self.calls += 1
