@@ -131,9 +131,11 @@ class CameraObserver(_Observer):
             return None
         return object_views(world, self.camera, self.surfaces)
 
-    @staticmethod
-    def _yaw(world, sighting) -> float:
-        """The object's yaw (rad, mod π) from the top face's long axis and the object model's (NaN without)."""
+    def _yaw(self, world, sighting) -> float:
+        """The object's yaw (rad, mod π) from the top face's long axis: against the nearest view's, or without views
+        (a box) the object model's footprint axis; NaN when either has none."""
+        if self.views is not None:
+            return self.views.yaw(sighting)
         model_axis = getattr(world.grasp, "axis", float("nan"))
         return float(math.remainder(sighting.axis - model_axis, math.pi))
 

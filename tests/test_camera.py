@@ -1,5 +1,7 @@
 """Perception: the camera finds the cube within millimetres across the belt, and says so when it cannot."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -149,12 +151,14 @@ def test_a_camera_trial_watched_for_pictures_is_the_same_trial():
 )
 def test_objects_whose_top_is_off_their_centre_are_located_from_their_views(sets, before_mm):
     """The camera's top-face centre is off the body's origin by `before_mm` on average for these (the duck's head
-    is its top); the views of the object's own model (dgrasp/sim/views.py) take that offset off. The oracle is the
-    simulator's pose, at 10 points of the belt and 3 yaws each."""
+    is its top); the views of the object's own model (dgrasp/sim/views.py) take that offset off. Their yaw (mod π)
+    comes from the long axis of the visible points against the nearest view's; from the top face's axis against
+    the footprint's it was 22°, 78° and 10° off on average (the duck's a third of the time not seen at all). The
+    oracle is the simulator's pose, at 10 points of the belt and 3 yaws each."""
     from dgrasp.observe import make_observer
 
     spec = load_spec(EXPERIMENTS / "linear.yaml", [*sets, "observer.type=camera", "observer.noise_std=0"])
-    rng, errors = np.random.default_rng(1), []
+    rng, errors, yaw_errors = np.random.default_rng(1), [], []
     with World(spec, visual=True) as world:
         world.carrier.update = lambda t: None
         world.arm.reset(world.model.ready)
@@ -169,7 +173,10 @@ def test_objects_whose_top_is_off_their_centre_are_located_from_their_views(sets
                 seen = observer.observe(world)
                 truth = c.getBasePositionAndOrientation(world.object)[0]
                 errors.append(np.hypot(seen.x - truth[0], seen.y - truth[1]))
+                yaw_errors.append(abs(math.degrees(math.remainder(seen.yaw - world.object_state().yaw, math.pi))))
     assert np.mean(errors) < 0.003 < before_mm / 1000 and np.max(errors) < 0.006
+    seen_yaws = np.array(yaw_errors)[np.isfinite(yaw_errors)]
+    assert len(seen_yaws) >= 28 and np.mean(seen_yaws) < 4.0 and np.median(seen_yaws) < 2.5
 
 
 def test_a_signature_turned_back_is_itself_and_its_spread_turns_as_a_tensor():

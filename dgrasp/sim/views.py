@@ -5,8 +5,10 @@ an object whose top is not above its centre of mass (a duck's head, a bar standi
 off. Before its first frame of such an object, the camera renders the object alone at the point it looks at, at
 VIEW_YAWS yaws of a whole turn, in the perception copy: each view gives the top face's offset from the body's origin
 and the view's signature (Sighting.signature: where the top face lies among the visible points, and their spread).
-A frame's sighting takes the offset of the view whose signature is nearest its own. Views are kept per process for
-each object and camera pose.
+A frame's sighting takes the offset of the view whose signature is nearest its own. The yaw is read the same way:
+each view says how the long axis of its visible points lies to the body's yaw, so a sighting's gives the yaw, where
+the top face's axis would not (a duck's head is not shaped like the duck). Views are kept per process for each
+object and camera pose.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dgrasp.grasp import ELONGATION
+
 VIEW_YAWS = 36  # views over a whole turn, 10° apart
 
 _VIEWS: dict[tuple, ObjectViews | None] = {}
@@ -24,23 +28,47 @@ _VIEWS: dict[tuple, ObjectViews | None] = {}
 @dataclass(frozen=True)
 class ObjectViews:
     """`offsets` (n, 2): each view's top-face centre minus the body's origin (m, table frame); `signatures` (n, 5)
-    the views' Sighting.signature; `eye` the camera's (x, y) and `bearing` the direction from it to where the views
+    the views' Sighting.signature; `axes` (n,) the long axis of each view's visible points minus the body's yaw (rad,
+    mod π; NaN where they show none); `eye` the camera's (x, y) and `bearing` the direction from it to where the views
     were rendered (rad)."""
 
     offsets: np.ndarray
     signatures: np.ndarray
+    axes: np.ndarray
     eye: tuple[float, float]
     bearing: float
 
+    def match(self, sighting) -> tuple[int, float]:
+        """The view nearest a sighting, and the turn (rad) by which the camera sees the object there as that view:
+        an object elsewhere is seen from another bearing, so the sighting's signature is turned back before it is
+        matched."""
+        x, y = sighting.position[:2]
+        turn = math.atan2(y - self.eye[1], x - self.eye[0]) - self.bearing
+        return int(np.argmin(np.linalg.norm(self.signatures - turned(sighting.signature, -turn), axis=1))), turn
+
     def centre(self, sighting) -> np.ndarray:
-        """The body's origin (m, table frame; z as the sighting's) from a sighting of the object. The camera sees an
-        object elsewhere from another bearing: as a view turned by the difference, so the sighting's signature is
-        turned back before it is matched, and the view's offset turned with it."""
+        """The body's origin (m, table frame; z as the sighting's) from a sighting of the object: its top-face
+        centre less the nearest view's offset, turned as the view is."""
+        nearest, turn = self.match(sighting)
         out = np.array(sighting.position, dtype=float)
-        turn = math.atan2(out[1] - self.eye[1], out[0] - self.eye[0]) - self.bearing
-        nearest = int(np.argmin(np.linalg.norm(self.signatures - turned(sighting.signature, -turn), axis=1)))
         out[:2] -= _rotation(turn) @ self.offsets[nearest]
         return out
+
+    def yaw(self, sighting) -> float:
+        """The body's yaw (rad, mod π): the long axis of the sighting's visible points less the nearest view's; NaN
+        when either shows none (a disc seen from above)."""
+        nearest, _ = self.match(sighting)
+        return float(math.remainder(spread_axis(sighting.signature) - self.axes[nearest], math.pi))
+
+
+def spread_axis(signature: np.ndarray) -> float:
+    """The long axis (rad, mod π, table frame) of a Sighting.signature's spread of visible points; NaN when the
+    larger spread is under ELONGATION times the smaller."""
+    xx, xy, yy = signature[2:]
+    small, large = np.linalg.eigvalsh(np.array([[xx, xy], [xy, yy]]))
+    if not large > ELONGATION * max(small, 1e-18):
+        return float("nan")
+    return 0.5 * math.atan2(2 * xy, xx - yy)
 
 
 def turned(signature: np.ndarray, angle: float) -> np.ndarray:
@@ -70,7 +98,7 @@ def _render_views(world, camera, surfaces) -> ObjectViews | None:
     c = scene.client
     x, y = camera.pose.target[:2]
     z = world.surface_z + world.rest_z
-    offsets, signatures = [], []
+    offsets, signatures, axes = [], [], []
     with scene.arm_hidden():
         for k in range(VIEW_YAWS):
             yaw = 2 * math.pi * k / VIEW_YAWS
@@ -84,9 +112,10 @@ def _render_views(world, camera, surfaces) -> ObjectViews | None:
                 continue
             offsets.append(np.asarray(sighting.position[:2]) - (x, y))
             signatures.append(sighting.signature)
+            axes.append(math.remainder(spread_axis(sighting.signature) - yaw, math.pi))
     world.perception()  # back to the world's poses
     if not offsets:  # the camera does not see its target: sightings stay as located
         return None
     ex, ey = camera.pose.eye[:2]
     bearing = math.atan2(y - ey, x - ex)
-    return ObjectViews(np.array(offsets), np.array(signatures), (ex, ey), bearing)
+    return ObjectViews(np.array(offsets), np.array(signatures), np.array(axes), (ex, ey), bearing)
