@@ -168,9 +168,12 @@ def bench_camera_frames(frames: int = 24) -> list[dict]:
     ]
 
 
-def bench_workers(per_worker: int, rounds: int = 3) -> list[dict]:
+def bench_workers(per_worker: int, rounds: int = 8) -> list[dict]:
     """Trials per second on 1 and 2 worker processes, in alternating rounds (the machine's load drifts: measured
-    one after the other, the ratio moved between 1.81 and 1.96 on the same code)."""
+    one after the other, the ratio moved between 1.81 and 1.96 on the same code; in 3 rounds of 30 trials a worker
+    the rounds' ratios once ranged from 1.11 to 2.48 while a neighbour's load came and went). The median of the
+    rounds' ratios is printed beside the ratio of the totals: a burst of load in either half of a round spoils that
+    round alone."""
     spec_json = load_spec(LINEAR).model_dump_json()
     done, wall = {1: 0, 2: 0}, {1: 0.0, 2: 0.0}
     ratios = []
@@ -193,6 +196,7 @@ def bench_workers(per_worker: int, rounds: int = 3) -> list[dict]:
         row("trials/s, 1 worker", rates[1], "trials/s", note),
         row("trials/s, 2 workers", rates[2], "trials/s", note),
         row("speed-up, 2 workers vs 1", rates[2] / rates[1], "x", spread),
+        row("speed-up, median of the rounds", float(np.median(ratios)), "x", f"{rounds} rounds"),
     ]
 
 
@@ -252,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         lambda: bench_camera_trials(2, 3 if quick else 6),
         bench_camera_frames,
         bench_ik,
-        lambda: bench_workers(30 if quick else 90),
+        lambda: bench_workers(32 if quick else 96),
         lambda: bench_rss(args.rss_trials or (200 if quick else 2000)),
         lambda: bench_gym(3, 2 if quick else 4),
     ]
