@@ -23,6 +23,8 @@ import numpy as np
 
 START_STEP = 0.001  # s between the starts tried
 MIN_SPEED = 1e-3  # m/s: an object slower than this does not pass the fingers
+YAW_MARGIN = math.radians(3.0)  # rad: the grasp-yaw error a close on a turning cube is kept clear of
+TURNING = 0.1  # rad/s: a heading that turns faster than this turns the object under the closing fingers
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,19 @@ class CloseSchedule:
     def contact(self) -> float:
         """When the pads touch, relative to the arrival (s, < 0 before it)."""
         return self.duration - self.lead
+
+
+def turning_lag(width: float, velocity: float, yaw_rate: float) -> float:
+    """How long after the arrival (s) fingers closing at `velocity` (m/s, both together) should reach the width
+    (m) of a square footprint that turns at `yaw_rate` (rad/s) under them: 0 unless it turns.
+
+    Its extent across the closing line, width · (|cos Δθ| + |sin Δθ|), grows at up to width · |yaw_rate| away from
+    alignment: for a 5 cm cube on the turntable at 0.3 m/s (2 rad/s) as fast as the fingers close (0.1 m/s). Reaching
+    the width at the arrival, a grasp yaw a few degrees off has them touch a corner before alignment, and the cube
+    is held askew (every drop of the intercept controller there: 21° off). Reaching it width · YAW_MARGIN / velocity
+    later keeps them clear of the cube until alignment for yaw errors up to YAW_MARGIN; they touch just after it.
+    """
+    return width * YAW_MARGIN / velocity if abs(yaw_rate) > TURNING else 0.0
 
 
 def close_schedule(sweep, speed: float, leading: int, opening: float, velocity: float) -> CloseSchedule | None:

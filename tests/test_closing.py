@@ -143,3 +143,43 @@ def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
         controller.yaws = YawOffset(0.0)
         controller.yaws.update(t_seen, heading - controller.grasp.angle - np.pi / 2 + (0 if side > 0 else np.pi))
         assert controller._leading() == side
+
+
+def _mismatch_at_first_touch(width, velocity, yaw_rate, yaw_error, lag) -> float:
+    """Brute force (0.1 ms steps): a square footprint turning at yaw_rate, aligned with the pads at its arrival
+    but for yaw_error; pads closing at velocity that reach its width lag s after the arrival. The angle (degrees) by
+    which it is askew of the pads where their opening first meets its extent across the closing line."""
+    t = np.arange(-0.3, 0.2, 1e-4)  # s from the arrival
+    angle = yaw_rate * t + yaw_error
+    extent = width * (np.abs(np.cos(angle)) + np.abs(np.sin(angle)))
+    first = int(np.argmax(width + velocity * (lag - t) <= extent))
+    return abs(math.degrees(math.remainder(angle[first], math.pi / 2)))
+
+
+@pytest.mark.parametrize("yaw_rate", [1.33, 2.0])  # the turntable at 0.2 and 0.3 m/s (radius 0.15 m)
+def test_a_close_on_a_turning_cube_touches_it_square_for_small_yaw_errors(yaw_rate):
+    """A 5 cm cube turning at 2 rad/s grows across the closing line as fast as the pads close: timed to reach its
+    width at the arrival, 3° of yaw error has them meet it 17° askew (the intercept controller's drops on the
+    turntable at 0.3 m/s, 21° askew); closing turning_lag later, within the 3° themselves."""
+    from dgrasp.closing import YAW_MARGIN, turning_lag
+
+    width, velocity = 0.05, 0.1
+    lag = turning_lag(width, velocity, yaw_rate)
+    errors = np.linspace(-YAW_MARGIN, YAW_MARGIN, 13)
+    late = max(_mismatch_at_first_touch(width, velocity, yaw_rate, e, lag) for e in errors)
+    on_time = max(_mismatch_at_first_touch(width, velocity, yaw_rate, e, 0.0) for e in errors)
+    assert late <= math.degrees(YAW_MARGIN) + 0.1
+    assert on_time > (10.0 if yaw_rate == 2.0 else 5.0)
+    assert turning_lag(width, velocity, 0.0) == 0.0  # a belt does not turn the cube: the close as ever
+
+
+@pytest.mark.sim
+def test_the_intercept_controller_grasps_a_cube_it_dropped_on_the_turntable():
+    """Trial 18 of the circle at 0.3 m/s (seed 0): closed on time, the pads met the turning cube 21° askew and it
+    slipped out during the lift; closed turning_lag later, it is grasped."""
+    from dgrasp.spec import load_spec
+    from dgrasp.trial import run_trial
+    from tests.conftest import EXPERIMENTS
+
+    result = run_trial(load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.3"]), 18)
+    assert result.success and result.yaw_error < 3.0
