@@ -266,7 +266,7 @@ class PathPredictor:
 
     def _absorb(self, t: float, x: float, y: float) -> None:
         """Absorb one observation and update the streak of small changes of the prediction."""
-        grid = t + np.linspace(0.0, self.horizon, self._GRID)
+        grid = t + self._ahead()
         old, old_theta = self._best, self._fitters[self._best].theta.copy()
         self._step(t, x, y)
         new = self._fitters[self._best]
@@ -306,7 +306,13 @@ class PathPredictor:
         return self.lam < 1.0 and self.effective_n() >= ESS_FULL * (1 + self.lam) / (1 - self.lam)
 
     def _grid(self) -> np.ndarray:
-        return self.last_t + np.linspace(0.0, self.horizon, self._GRID)
+        return self.last_t + self._ahead()
+
+    def _ahead(self) -> np.ndarray:
+        """The convergence test's offsets from now (s): _GRID over the horizon, computed once per horizon."""
+        if getattr(self, "_ahead_of", None) != self.horizon:
+            self._ahead_of, self._offsets = self.horizon, np.linspace(0.0, self.horizon, self._GRID)
+        return self._offsets
 
     def uncertainty(self, ts) -> np.ndarray:
         """Standard error (m) of the prediction at times ts (s): see PathRLS.prediction_std."""

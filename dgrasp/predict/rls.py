@@ -348,10 +348,11 @@ class PathRLS(RLS):
         zero that would pass a convergence test.
         """
         phi = self.features(t)
-        cov = self.P @ self.S @ self.P
+        PS = self.P @ self.S
+        cov = PS @ self.P
         cov = 0.5 * (cov + cov.T)
         spread = np.einsum("...ij,jk,...ik->...", phi, cov, phi)
-        dof = self.weight - float(np.trace(self.P @ self.S))
+        dof = self.weight - float(np.trace(PS))
         if dof <= 1e-9 * max(self.weight, 1.0):
             return np.full(spread.shape, np.inf)
         scale = np.einsum("...ij,...ij->...", phi, phi) * float(np.abs(np.diag(cov)).max())
