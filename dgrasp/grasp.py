@@ -228,7 +228,12 @@ def principal_axis(points, elongation: float = ELONGATION, weights=None) -> floa
     p = np.asarray(points, dtype=float)[:, :2]
     w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=float)
     d = p - np.average(p, axis=0, weights=w)
-    cov = (d * w[:, None]).T @ d / w.sum()
+    return covariance_axis((d * w[:, None]).T @ d / w.sum(), elongation)
+
+
+def covariance_axis(cov: np.ndarray, elongation: float = ELONGATION) -> float:
+    """The direction (rad, in [0, π)) of the larger principal axis of a 2 × 2 covariance, or NaN when its larger
+    variance is under `elongation` times the smaller."""
     values, vectors = np.linalg.eigh(cov)
     if not values[1] > elongation * max(values[0], 1e-18):
         return float("nan")

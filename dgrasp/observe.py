@@ -113,12 +113,16 @@ class CameraObserver(_Observer):
             self.occluded += sighting.reason == "occluded"
             self.out_of_view += sighting.reason != "occluded"
             return None
-        x, y = (sighting.position if self.views is None else self.views.centre(sighting))[:2]
+        if self.views is None:
+            centre, yaw = sighting.position, self._yaw(world, sighting)
+        else:
+            centre, yaw = self.views.pose(sighting)
+        x, y = centre[:2]
         if self.noise_std > 0:
             x, y = np.array([x, y]) + self.rng.normal(0.0, self.noise_std, 2)
         truth = world.object_state().position
         self.errors.append(float(np.hypot(x - truth[0], y - truth[1])))
-        return Observation(world.t, float(x), float(y), world.t + cost, self._yaw(world, sighting))
+        return Observation(world.t, float(x), float(y), world.t + cost, yaw)
 
     def _views(self, world):
         """The object's rendered views (dgrasp/sim/views.py), by which a sighting's top-face centre becomes the body's
@@ -131,11 +135,10 @@ class CameraObserver(_Observer):
             return None
         return object_views(world, self.camera, self.surfaces)
 
-    def _yaw(self, world, sighting) -> float:
-        """The object's yaw (rad, mod π) from the top face's long axis: against the nearest view's, or without views
-        (a box) the object model's footprint axis; NaN when either has none."""
-        if self.views is not None:
-            return self.views.yaw(sighting)
+    @staticmethod
+    def _yaw(world, sighting) -> float:
+        """The yaw (rad, mod π) of an object without views (a box): its top face's long axis against the object
+        model's footprint axis; NaN when either has none."""
         model_axis = getattr(world.grasp, "axis", float("nan"))
         return float(math.remainder(sighting.axis - model_axis, math.pi))
 

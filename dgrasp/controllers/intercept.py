@@ -19,7 +19,7 @@ import numpy as np
 
 from dgrasp.closing import CloseSchedule, close_schedule, turning_lag
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
-from dgrasp.controllers.reference import SYMMETRY
+from dgrasp.controllers.reference import SYMMETRY, object_motion
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
@@ -225,12 +225,15 @@ class InterceptController(Controller):
 
     def _closing_schedule(self, t_arrive: float) -> CloseSchedule:
         """When to close on the passing object (dgrasp/closing.py), from its predicted speed at the arrival and the
-        side that leads; t_gripper before the arrival (the cube's rule) for a symmetric grasp, and the width's time
-        when no close touches the object (it does not pass), later on a cube that turns (closing.turning_lag)."""
-        g, ts = self.spec.gripper, np.array([t_arrive - 0.01, t_arrive + 0.01])
-        if self.grasp.symmetric or not self.grasp.sweep:
-            turn = np.diff(np.unwrap(headings(self.predictor.predict, ts)))[0] / 0.02 if self.grasp.symmetric else 0.0
+        side that leads; for a symmetric grasp t_gripper before the arrival (the cube's rule), later on a cube that
+        turns (closing.turning_lag); the width's time when no close touches the object (it does not pass)."""
+        g = self.spec.gripper
+        if self.grasp.symmetric:
+            turn = object_motion(self.predictor.predict, t_arrive, self.predictor.headings).heading_rate
             return CloseSchedule(self.t_gripper - turning_lag(self.grasp.width, g.velocity, turn), self.t_gripper)
+        if not self.grasp.sweep:
+            return CloseSchedule(self.t_gripper, self.t_gripper)
+        ts = np.array([t_arrive - 0.01, t_arrive + 0.01])
         speed = float(np.linalg.norm(np.diff(self.predictor.predict(ts), axis=0)) / 0.02)
         schedule = close_schedule(self.grasp.sweep, speed, self._leading(), g.max_opening, g.velocity)
         width = gripper_close_time(g.max_opening, self.grasp.width, g.velocity)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.grasp import ELONGATION
+from dgrasp.grasp import covariance_axis
 
 VIEW_YAWS = 36  # views over a whole turn, 10° apart
 
@@ -46,29 +46,21 @@ class ObjectViews:
         turn = math.atan2(y - self.eye[1], x - self.eye[0]) - self.bearing
         return int(np.argmin(np.linalg.norm(self.signatures - turned(sighting.signature, -turn), axis=1))), turn
 
-    def centre(self, sighting) -> np.ndarray:
-        """The body's origin (m, table frame; z as the sighting's) from a sighting of the object: its top-face
-        centre less the nearest view's offset, turned as the view is."""
+    def pose(self, sighting) -> tuple[np.ndarray, float]:
+        """The body's origin (m, table frame; z as the sighting's) and yaw (rad, mod π) from a sighting of the object,
+        by the nearest view: its top-face centre less that view's offset, turned as the view is; and the long axis
+        of its visible points less that view's (NaN when either shows none: a disc seen from above)."""
         nearest, turn = self.match(sighting)
-        out = np.array(sighting.position, dtype=float)
-        out[:2] -= _rotation(turn) @ self.offsets[nearest]
-        return out
-
-    def yaw(self, sighting) -> float:
-        """The body's yaw (rad, mod π): the long axis of the sighting's visible points less the nearest view's; NaN
-        when either shows none (a disc seen from above)."""
-        nearest, _ = self.match(sighting)
-        return float(math.remainder(spread_axis(sighting.signature) - self.axes[nearest], math.pi))
+        centre = np.array(sighting.position, dtype=float)
+        centre[:2] -= _rotation(turn) @ self.offsets[nearest]
+        return centre, float(math.remainder(spread_axis(sighting.signature) - self.axes[nearest], math.pi))
 
 
 def spread_axis(signature: np.ndarray) -> float:
-    """The long axis (rad, mod π, table frame) of a Sighting.signature's spread of visible points; NaN when the
-    larger spread is under ELONGATION times the smaller."""
+    """The long axis (rad, mod π, table frame) of a Sighting.signature's spread of visible points (grasp.py's
+    covariance_axis)."""
     xx, xy, yy = signature[2:]
-    small, large = np.linalg.eigvalsh(np.array([[xx, xy], [xy, yy]]))
-    if not large > ELONGATION * max(small, 1e-18):
-        return float("nan")
-    return 0.5 * math.atan2(2 * xy, xx - yy)
+    return covariance_axis(np.array([[xx, xy], [xy, yy]]))
 
 
 def turned(signature: np.ndarray, angle: float) -> np.ndarray:
