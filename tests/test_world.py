@@ -112,6 +112,27 @@ def test_ik_gives_up_only_where_more_calls_would_not_reach(ik, monkeypatch, name
         assert quick.success == (name == "within reach")
 
 
+@pytest.mark.parametrize(("pregrasp", "turned"), [((0.6, 0.0), False), ((0.7, 0.3), False), ((0.7, -0.3), True)])
+def test_the_pregrasp_wrist_is_nearest_the_middle_of_its_range(ik, pregrasp, turned):
+    """The pre-grasp pose: the IK answer nearest the ready pose, its wrist turned by π if that centres it (the grasp
+    frame stays put, its yaw a half turn on). On the robot's axis and 0.3 m to its left the answer is kept; 0.3 m to
+    its right the answer's joint 7 is 1.78 rad, 1.19 rad from its limit, which a belt run past it reaches."""
+    from dgrasp.motion import PREGRASP_YAW, down_quaternion
+    from dgrasp.sim.ik import quaternion_angle
+    from dgrasp.sim.kinematics import pregrasp_joints
+
+    spec = with_overrides(ExperimentSpec(), (f"arm.pregrasp=[{pregrasp[0]},{pregrasp[1]}]", "arm.hover=0.15"))
+    nearest_ready = ik.solve((*pregrasp, 0.15), PREGRASP_YAW, np.asarray(PANDA.ready)).q
+    q = pregrasp_joints(ik, spec, PANDA)
+    np.testing.assert_array_equal(q[:-1], nearest_ready[:-1])
+    assert (q[-1] != nearest_ready[-1]) == turned
+    assert abs(q[-1]) <= abs(nearest_ready[-1])  # the Panda's joint 7 range is symmetric about 0
+    position, quaternion = ik.forward(q)
+    np.testing.assert_allclose(position, (*pregrasp, 0.15), atol=1e-4)
+    yaws = (PREGRASP_YAW, PREGRASP_YAW + np.pi)
+    assert min(quaternion_angle(quaternion, down_quaternion(y)) for y in yaws) < 1e-3
+
+
 @pytest.fixture(scope="module")
 def sweep_points():
     from dgrasp.sim.tpose import SweepContext

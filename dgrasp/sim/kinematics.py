@@ -63,12 +63,32 @@ class ArmResources:
 
 
 def pregrasp_joints(ik, spec, model) -> np.ndarray:
-    """The arm joints of the pre-grasp pose: the grasp frame `arm.hover` above `arm.pregrasp`, pointing down."""
+    """The arm joints of the pre-grasp pose: the grasp frame `arm.hover` above `arm.pregrasp`, pointing down.
+
+    The IK answer nearest the robot's ready pose, with its wrist (the last arm joint) turned half a turn if that
+    brings it nearer the middle of its range: the gripper is symmetric, so the grasp frame stays where it was. Following
+    an object the wrist counter-turns the base joint; from a pre-grasp 0.3 m beside the robot's axis the Panda's
+    joint 7 would otherwise run into its limit (measured: a belt at 1 m/s pinned it there, and the wrist whipped at
+    3.3x its velocity limit)."""
     px, py = spec.arm.pregrasp
-    pre = ik.solve((px, py, spec.arm.hover), PREGRASP_YAW, np.asarray(model.ready))
+    target = (px, py, spec.arm.hover)
+    pre = ik.solve(target, PREGRASP_YAW, np.asarray(model.ready))
     if not pre.success:
         raise RuntimeError(f"the pre-grasp pose ({px}, {py}, {spec.arm.hover}) is unreachable for {spec.robot}")
-    return pre.q
+    return centred_wrist(ik, pre.q, target)
+
+
+def centred_wrist(ik, q: np.ndarray, target) -> np.ndarray:
+    """q, or q with its last joint turned by π towards the middle of its range if that stays within the range, is
+    nearer the middle and puts the grasp frame at `target` (m) still."""
+    lo, hi = ik.arm_lower[-1], ik.arm_upper[-1]
+    middle = (lo + hi) / 2
+    turned = q.copy()
+    turned[-1] -= np.copysign(np.pi, q[-1] - middle)
+    if not lo <= turned[-1] <= hi or abs(turned[-1] - middle) >= abs(q[-1] - middle):
+        return q
+    position, _ = ik.forward(turned)
+    return turned if float(np.linalg.norm(position - np.asarray(target))) < ik.tol else q
 
 
 class Kinematics:
