@@ -145,7 +145,8 @@ def evaluate_cmd(
             "--grid",
             metavar="KEY=V1,V2,...",
             help="Sweep a spec key over values (YAML; ';' separates list values: predictor.degree=[0,1];[1,1]); "
-            "repeat for a cross product.",
+            "paired keys vary together (path.direction,arm.pregrasp=-1,[0.7,0.3];1,[0.7,-0.3]); repeat for a cross "
+            "product.",
             show_default=False,
         ),
     ] = None,

@@ -1,9 +1,11 @@
 """`--grid KEY=V1,V2,...`: the settings of one batch, the cross product of every grid option over a spec.
 
 Values are YAML, separated by commas, or by semicolons when any is given (a comma inside [...] or {...} belongs
-to the value): `predictor.degree=[0,1];[1,1]` and `predictor.degree=[0,1],[1,1]` are the same two values. A grid
-over `path.type` switches the path model: the path keys the new type does not have are dropped, the rest kept.
-Two values that are equal (0.2 and 2e-1), or two points that resolve to the same setting, are an error.
+to the value): `predictor.degree=[0,1];[1,1]` and `predictor.degree=[0,1],[1,1]` are the same two values. Keys
+that vary together are paired: `path.direction,arm.pregrasp=-1,[0.7,0.3];1,[0.7,-0.3]` gives two points, one per
+';', each with a value for every key. A grid over `path.type` switches the path model: the path keys the new type
+does not have are dropped, the rest kept. Two values that are equal (0.2 and 2e-1), or two points that resolve to
+the same setting, are an error.
 """
 
 from __future__ import annotations
@@ -44,8 +46,53 @@ def spec_hash(spec: ExperimentSpec) -> str:
 
 def split_values(raw: str) -> list[str]:
     """Split a grid value list at top-level separators (';' if any, else ','), not inside brackets or quotes."""
+    return _split_at(raw, ";" if _has_top_level(raw, ";") else ",")
+
+
+def _has_top_level(raw: str, sep: str) -> bool:
+    depth = 0
+    for ch in raw:
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == sep and depth == 0:
+            return True
+    return False
+
+
+def parse_axis(option: str, seen: Sequence[str]) -> tuple[tuple[str, ...], list[tuple]]:
+    """One `--grid` option as (keys, points): `KEY=V1,V2,...` gives one key and a 1-tuple per value, paired keys
+    `K1,K2=A1,A2;B1,B2` a tuple per ';'. Raises SpecError naming the option."""
+    head, sep, raw = option.partition("=")
+    keys, source = tuple(k.strip() for k in head.split(",")), f"--grid {option}"
+    if not sep or not all(keys) or not raw.strip():
+        raise SpecError(source, head.strip(), "expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
+    for key in keys:
+        if key in NOT_GRID_KEYS:
+            raise SpecError(source, key, f"cannot be a grid key; {NOT_GRID_KEYS[key]}")
+        if key in seen or keys.count(key) > 1:
+            raise SpecError(source, key, "given twice")
+    texts = split_values(raw) if len(keys) == 1 else _split_at(raw, ";")
+    if any(not t.strip() for t in texts):
+        raise SpecError(source, keys[0], "an empty value; expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
+    points = [_point(text, keys, source) for text in texts]
+    for i, point in enumerate(points):
+        for j in range(i):
+            if all(_same(a, b) for a, b in zip(points[j], point, strict=True)):
+                same = "value" if len(keys) == 1 else "point"
+                raise SpecError(source, keys[0], f"{texts[j].strip()} and {texts[i].strip()} are the same {same}")
+    return keys, points
+
+
+def _point(text: str, keys: tuple[str, ...], source: str) -> tuple:
+    """One point of an axis: its value (YAML) for each key; paired keys take comma-separated values."""
+    parts = [text] if len(keys) == 1 else _split_at(text, ",")
+    if len(parts) != len(keys):
+        raise SpecError(source, keys[0], f"{text.strip()!r}: expected one value per key, {len(keys)} comma-separated")
+    return tuple(parse_yaml(part, source) for part in parts)
+
+
+def _split_at(raw: str, sep: str) -> list[str]:
+    """`raw` split at top-level `sep` (not inside brackets or quotes)."""
     depth, quote, parts, current = 0, "", [], []
-    sep = ";" if _has_top_level(raw, ";") else ","
     for ch in raw:
         if quote:
             quote = "" if ch == quote else quote
@@ -64,36 +111,6 @@ def split_values(raw: str) -> list[str]:
     return parts
 
 
-def _has_top_level(raw: str, sep: str) -> bool:
-    depth = 0
-    for ch in raw:
-        depth += (ch in "[{") - (ch in "]}")
-        if ch == sep and depth == 0:
-            return True
-    return False
-
-
-def parse_axis(option: str, seen: Sequence[str]) -> tuple[str, list]:
-    """One `--grid KEY=V1,V2,...` option as (key, values). Raises SpecError naming the option."""
-    key, sep, raw = option.partition("=")
-    key, source = key.strip(), f"--grid {option}"
-    if not sep or not key or not raw.strip():
-        raise SpecError(source, key, "expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
-    if key in NOT_GRID_KEYS:
-        raise SpecError(source, key, f"cannot be a grid key; {NOT_GRID_KEYS[key]}")
-    if key in seen:
-        raise SpecError(source, key, "given twice")
-    texts = split_values(raw)
-    if any(not t.strip() for t in texts):
-        raise SpecError(source, key, "an empty value; expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
-    values = [parse_yaml(t, source) for t in texts]
-    for i, value in enumerate(values):
-        for j in range(i):
-            if _same(values[j], value):
-                raise SpecError(source, key, f"{texts[j].strip()} and {texts[i].strip()} are the same value")
-    return key, values
-
-
 def _same(a, b) -> bool:
     return (type(a) is type(b) and a == b) or (_number(a) and _number(b) and float(a) == float(b))
 
@@ -108,12 +125,12 @@ def _text(value) -> str:
 
 def grid_points(spec: ExperimentSpec, grid: Sequence[str]) -> list[GridPoint]:
     """The cross product of `--grid` options over `spec` (one point when there is no grid), each validated."""
-    axes: list[tuple[str, list]] = []
+    axes: list[tuple[tuple[str, ...], list[tuple]]] = []
     for option in grid:
-        axes.append(parse_axis(option, [k for k, _ in axes]))
+        axes.append(parse_axis(option, [k for keys, _ in axes for k in keys]))
     points, seen = [], {}
-    for combo in itertools.product(*(values for _, values in axes)):
-        values = {key: value for (key, _), value in zip(axes, combo, strict=True)}
+    for combo in itertools.product(*(rows for _, rows in axes)):
+        values = {k: v for (keys, _), row in zip(axes, combo, strict=True) for k, v in zip(keys, row, strict=True)}
         point = GridPoint(point_spec(spec, values), values)
         if point.config_hash in seen:
             raise SpecError("--grid", "", f"{seen[point.config_hash].label()} and {point.label()} are the same setting")

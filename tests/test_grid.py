@@ -62,3 +62,37 @@ def test_a_grid_over_path_type_switches_the_path_model():
 def test_malformed_grid_options(option):
     with pytest.raises(SpecError):
         grid_points(SMOKE, [option])
+
+
+def test_paired_keys_vary_together():
+    """`K1,K2=A1,A2;B1,B2`: one point per ';' (not the 2 x 2 cross product), crossed with the other axes."""
+    points = grid_points(SMOKE, ["path.direction,arm.pregrasp=-1,[0.6,0.1];1,[0.6,-0.1]", "path.speed=0.1,0.2"])
+    assert [(p.spec.path.direction, p.spec.arm.pregrasp, p.spec.path.speed) for p in points] == [
+        (-1, (0.6, 0.1), 0.1),
+        (-1, (0.6, 0.1), 0.2),
+        (1, (0.6, -0.1), 0.1),
+        (1, (0.6, -0.1), 0.2),
+    ]
+    assert points[0].values == {"path.direction": -1, "arm.pregrasp": [0.6, 0.1], "path.speed": 0.1}
+    assert points[0].label() == "path.direction=-1 arm.pregrasp=[0.6, 0.1] path.speed=0.1"
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        ("path.direction,arm.pregrasp=-1,[0.6,0.1];1", "expected one value per key, 2 comma-separated"),
+        ("path.direction,arm.pregrasp=-1,[0.6,0.1],3", "expected one value per key"),
+        ("path.direction,path.direction=1,1;-1,-1", "given twice"),
+        ("path.direction,arm.pregrasp=1,[0.6,0];1.0,[0.6,0.0]", "are the same point"),
+        ("path.speed,evaluate.trials=0.1,2", "cannot be a grid key"),
+        ("path.direction,=1,2", "expected KEY=V1,V2"),
+    ],
+)
+def test_malformed_paired_keys(option, message):
+    with pytest.raises(SpecError, match=message):
+        grid_points(SMOKE, [option])
+
+
+def test_a_paired_key_given_on_another_axis_is_refused():
+    with pytest.raises(SpecError, match="given twice"):
+        grid_points(SMOKE, ["path.speed=0.1,0.2", "path.direction,path.speed=1,0.1;-1,0.2"])
