@@ -23,7 +23,7 @@ EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
 SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
 FAST_SPEEDS = "path.speed=0.7,1.0"  # the belt beyond the intercept controller's reach: grasping on the move
-FAST_RUN_UP = ("path.start_distance=0.6",)  # at 0.7 m/s a 0.7 m run-up and its ramp would start off the table
+FAST_SIDES = "path.direction,arm.pregrasp=-1,[0.7,0.3];1,[0.7,-0.3]"  # the arm waits upstream either way
 CONTROLLERS = "controller.type=intercept,track"
 CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
 # How slow may planning be? Per-solve IK cost from dgrasp's measured 0.5 ms to the paper's TRAC-IK mean of 94 ms; the
@@ -100,7 +100,7 @@ STUDIES = (
     Study("paper.yaml", "paper", (CONTROLLERS,)),
     Study("paper.yaml", "fetch-paper", (CONTROLLERS,), ("robot=fetch",)),
     Study("linear.yaml", "linear", (SPEEDS, "path.direction=-1,1", CONTROLLERS)),
-    Study("linear.yaml", "linear-fast", (FAST_SPEEDS, "path.direction=-1,1", CONTROLLERS), FAST_RUN_UP),
+    Study("linear-fast.yaml", "linear-fast", (FAST_SPEEDS, FAST_SIDES, CONTROLLERS)),
     Study("circular.yaml", "circular", (SPEEDS, CONTROLLERS)),
     Study("sinusoidal.yaml", "sinusoidal", (SPEEDS, CONTROLLERS)),
     Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),

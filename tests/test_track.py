@@ -135,6 +135,28 @@ def test_a_track_trial_grasps_on_the_move_within_the_joint_limits(speed):
 
 
 @pytest.mark.sim
+@pytest.mark.parametrize(("direction", "side"), [(-1, 0.3), (1, -0.3)])
+def test_the_fast_belt_cell_grasps_at_1_m_s_within_the_joint_limits(direction, side):
+    """experiments/linear-fast.yaml at 1.0 m/s, the arm waiting 0.3 m upstream either way: grasped, the joints within
+    the tolerance, the meeting upstream of the robot's axis; the same belt in linear.yaml's cell (x = 0.6 m, the arm
+    over the belt's middle, the hand fully open) finds no meeting."""
+    from dgrasp.failures import Failure
+    from dgrasp.spec import load_spec
+    from dgrasp.trial import run_trial
+    from tests.conftest import EXPERIMENTS
+
+    sides = [f"path.direction={direction}", f"arm.pregrasp=[0.7,{side}]"]
+    for trial in (0, 1):
+        fast = run_trial(load_spec(EXPERIMENTS / "linear-fast.yaml", sides), trial)
+        assert fast.success, (fast.failure_reason, fast.detail)
+        assert fast.peak_qd_ratio <= V_TOL and fast.peak_qdd_ratio <= A_TOL, (fast.peak_qd_ratio, fast.peak_qdd_ratio)
+        assert fast.intercept_y * side > 0  # met upstream, before the object reaches the robot's axis
+    sets = ["path.speed=1.0", "path.start_distance=0.6", f"path.direction={direction}", "controller.type=track"]
+    plain = run_trial(load_spec(EXPERIMENTS / "linear.yaml", sets), 0)
+    assert plain.failure_reason == Failure.NO_FEASIBLE_INTERCEPT.value
+
+
+@pytest.mark.sim
 def test_the_velocity_layer_keeps_speed_acceleration_and_range():
     """Driven far too fast, for long: every step's commanded joint velocity and acceleration stay within the limits,
     and joints brake to rest at the end of their range instead of hitting it."""
