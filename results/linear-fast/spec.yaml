@@ -1,4 +1,4 @@
-name: linear
+name: linear-fast
 seed: 0
 robot: panda
 sim:
@@ -15,9 +15,9 @@ scene:
   belt_width: 0.2
 arm:
   pregrasp:
-  - 0.6
-  - 0.0
-  hover: 0.25
+  - 0.7
+  - 0.3
+  hover: 0.15
   lift_height: 0.15
   ik_tol: 0.0001
   velocity_scale: 1.0
@@ -35,12 +35,12 @@ object:
   mass: 0.1
   friction: 0.8
 path:
-  speed: 0.1
+  speed: 1.0
   ramp: 0.25
   profile:
     type: constant
   type: linear
-  x: 0.6
+  x: 0.7
   start_y: null
   start_distance: 0.6
   direction: -1
@@ -92,13 +92,13 @@ planner:
   max_replans: 3
   refine_arrival: true
 controller:
-  type: intercept
+  type: track
   track:
     rate_hz: 60.0
     gain: 10.0
     approach_height: 0.04
     descend_speed: 0.2
-    close_above: 0.02
+    close_above: 0.04
     lift_speed: 0.5
     brake: 3.0
     meet_step: 0.05
@@ -114,7 +114,7 @@ controller:
     converge_std: 0.01
     converge_horizon: 0.3
 gripper:
-  max_opening: 0.08
+  max_opening: 0.07
   velocity: 0.1
   force: 30.0
 evaluate:
