@@ -29,4 +29,6 @@ evaluate:
 controller:
   type: intercept
   track:               # used by controller.type: track (a local quadratic fit: it needs no frequency)
-    approach_height: 0.04
+    approach_height: 0.06 # the fingertips clear the cube's top while the hand closes in: at 0.04 m they are at its
+                          # top, and on the slow sway (0.05-0.1 m/s) the hand came in sideways low enough for a
+                          # finger to hit it (3 of 50 trials; 0 of 325 at 0.06 m, 0.05-0.5 m/s, seeds 0, 4242, 777)
