@@ -28,4 +28,7 @@ controller:
   type: intercept
   track:               # used by controller.type: track
     approach_height: 0.06
+    descend_speed: 0.3 # descending at 0.4 m/s while the wrist turns with the cube (1.3 rad/s at 0.2 m/s) took joints
+                       # 5 and 7 past what the velocity layer gives: the hand drifted 13 mm and a finger hit the
+                       # cube (3 of 75 trials at 0.2 m/s, seeds 0, 4242, 777); at 0.3 m/s 350/350 over 0.05-0.5 m/s
     predictor: path    # the circle model (omega estimated): a local polynomial cannot extrapolate a 0.15 m circle
