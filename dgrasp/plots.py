@@ -84,10 +84,11 @@ Plan = list[tuple[str, Callable[[], Figure]]]
 
 
 def figure_bytes(fig: Figure, fmt: str) -> bytes:
-    """`fig` rendered as PNG (150 dpi) or PDF with fixed metadata, so the same figure gives the same bytes."""
+    """`fig` rendered as PNG (150 dpi) or PDF with fixed metadata, so the same figure gives the same bytes; the page
+    grows to hold what sticks out of the figure (a legend wider than it)."""
     buffer = io.BytesIO()
     metadata = PNG_METADATA if fmt == "png" else PDF_METADATA
-    fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
+    fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata, bbox_inches="tight")
     return buffer.getvalue()
 
 
