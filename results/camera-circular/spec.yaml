@@ -95,7 +95,7 @@ controller:
     rate_hz: 60.0
     gain: 10.0
     approach_height: 0.06
-    descend_speed: 0.4
+    descend_speed: 0.3
     close_above: 0.02
     lift_speed: 0.5
     brake: 3.0

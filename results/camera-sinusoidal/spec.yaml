@@ -98,7 +98,7 @@ controller:
   track:
     rate_hz: 60.0
     gain: 10.0
-    approach_height: 0.04
+    approach_height: 0.06
     descend_speed: 0.4
     close_above: 0.02
     lift_speed: 0.5
