@@ -85,7 +85,7 @@ def parse_axis(option: str, seen: Sequence[str]) -> tuple[tuple[str, ...], list[
 def _point(text: str, keys: tuple[str, ...], source: str) -> tuple:
     """One point of an axis: its value (YAML) for each key; paired keys take comma-separated values."""
     parts = [text] if len(keys) == 1 else _split_at(text, ",")
-    if len(parts) != len(keys):
+    if len(parts) != len(keys) or any(not part.strip() for part in parts):
         raise SpecError(source, keys[0], f"{text.strip()!r}: expected one value per key, {len(keys)} comma-separated")
     return tuple(parse_yaml(part, source) for part in parts)
 

@@ -95,8 +95,8 @@ def figure_bytes(fig: Figure, fmt: str) -> bytes:
 def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     """Write `stem`.png and `stem`.pdf atomically; return both paths.
 
-    The layout computed for the PNG is then fixed (layout engine 'none'), so the PDF has the same layout and is
-    drawn once instead of twice.
+    The layout computed for the PNG is then fixed (layout engine 'none'), so the PDF has the same layout (its tight
+    bounding box is measured by one more draw).
     """
     stem = Path(stem)
     written = []

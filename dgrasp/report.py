@@ -104,7 +104,7 @@ def runs_table(sources: Sequence[Source]) -> str:
     for s in sources:
         recorded = s.run.recorded
         sets = ", ".join(f"{k}={v}" for k, v in s.run.sets) or NO_DATA
-        grids = "; ".join(s.run.grids) or NO_DATA
+        grids = " ".join(f"`{g}`" for g in s.run.grids) or NO_DATA  # one code span each: a paired grid has ';'s
         robot = (s.spec or {}).get("robot", NO_DATA)
         rows.append(
             (

@@ -82,6 +82,7 @@ def test_paired_keys_vary_together():
     [
         ("path.direction,arm.pregrasp=-1,[0.6,0.1];1", "expected one value per key, 2 comma-separated"),
         ("path.direction,arm.pregrasp=-1,[0.6,0.1],3", "expected one value per key"),
+        ("predictor.lam,path.speed=,0.1;0.98,0.2", "expected one value per key"),
         ("path.direction,path.direction=1,1;-1,-1", "given twice"),
         ("path.direction,arm.pregrasp=1,[0.6,0];1.0,[0.6,0.0]", "are the same point"),
         ("path.speed,evaluate.trials=0.1,2", "cannot be a grid key"),
