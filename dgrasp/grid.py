@@ -46,16 +46,8 @@ def spec_hash(spec: ExperimentSpec) -> str:
 
 def split_values(raw: str) -> list[str]:
     """Split a grid value list at top-level separators (';' if any, else ','), not inside brackets or quotes."""
-    return _split_at(raw, ";" if _has_top_level(raw, ";") else ",")
-
-
-def _has_top_level(raw: str, sep: str) -> bool:
-    depth = 0
-    for ch in raw:
-        depth += (ch in "[{") - (ch in "]}")
-        if ch == sep and depth == 0:
-            return True
-    return False
+    parts = _split_at(raw, ";")
+    return parts if len(parts) > 1 else _split_at(raw, ",")
 
 
 def parse_axis(option: str, seen: Sequence[str]) -> tuple[tuple[str, ...], list[tuple]]:
