@@ -51,7 +51,7 @@ bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
 	$(BIN)/python -m bench
 
 docs: $(STAMP) ## Regenerate the README's generated blocks (spec reference, failure reasons) from the code
-	$(BIN)/python -m dgrasp.readme README.md
+	$(BIN)/python -m dgrasp.cli.docs README.md
 
 clean: ## Remove the venv, caches and scratch outputs (keeps committed results/)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info bench.csv

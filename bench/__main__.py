@@ -21,10 +21,10 @@ import pandas as pd
 
 from bench import jobs
 from bench.bench_gym import bench_gym
-from dgrasp import runner
-from dgrasp.evaluate import _trial_job
+from dgrasp import jobs as runner
+from dgrasp.runs.batch import _trial_job
 from dgrasp.spec import ExperimentSpec, load_spec
-from dgrasp.trial import run_trial
+from dgrasp.trial.run import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
 LINEAR = ROOT / "experiments" / "linear.yaml"
@@ -43,7 +43,7 @@ def trial_steps(spec: ExperimentSpec, result) -> int:
 
 def raw_rate(spec: ExperimentSpec, steps: int, trial: int) -> float:
     """Steps per second of the trial's scene stepped alone: the arm holding its pre-grasp pose, the belt running."""
-    from dgrasp.env import Env
+    from dgrasp.trial.env import Env
 
     with Env(spec) as env:
         env.reset(trial)
@@ -54,7 +54,7 @@ def raw_rate(spec: ExperimentSpec, steps: int, trial: int) -> float:
 
 def physics_s() -> float:
     """Wall time the idle worlds of this process have spent in stepSimulation (s)."""
-    from dgrasp import env
+    from dgrasp.trial import env
 
     return sum(world.physics_s for worlds in env._idle.values() for world in worlds)
 
@@ -90,7 +90,7 @@ def bench_trials(name: str, spec: ExperimentSpec, rounds: int, per_round: int) -
 @contextlib.contextmanager
 def frame_meter():
     """Wall time, count and renders of every camera frame taken inside the block (wraps CameraObserver)."""
-    from dgrasp import observe
+    from dgrasp.trial import observers as observe
 
     meter = {"frames": 0, "wall": 0.0, "window": 0, "coarse": 0, "full": 0, "pixels": 0}
     observe_frame, stats = observe.CameraObserver.observe, observe.CameraObserver.stats

@@ -40,7 +40,7 @@ def bench_scripted(controller: str, rounds: int, per_round: int) -> list[dict]:
     import dgrasp.gym
     from dgrasp.gym.policies import RandomPolicy
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     spec = load_spec(LINEAR, ["path.speed=0.3", f"controller.type={controller}"])
     env = gymnasium.make(dgrasp.gym.ENV_ID, spec=spec, controller=controller)

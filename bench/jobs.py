@@ -14,7 +14,7 @@ def rss_bytes() -> int:
 def trial_rss(spec_json: str, trial: int) -> tuple[int, int, bool]:
     """Run one trial; return (worker pid, RSS after it in bytes, success)."""
     from dgrasp.spec import ExperimentSpec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     result = run_trial(ExperimentSpec.model_validate_json(spec_json), trial)
     return os.getpid(), rss_bytes(), result.success

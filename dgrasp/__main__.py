@@ -1,3 +1,3 @@
-from dgrasp.cli import app
+from dgrasp.cli.app import app
 
 app(prog_name="dgrasp")

@@ -16,8 +16,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgrasp import evaluate, pictures, plots, report, runner, sweep
+from dgrasp import jobs as runner
+from dgrasp.render import pictures
+from dgrasp.report import plots
+from dgrasp.report import readme as report
+from dgrasp.runs import batch as evaluate
 from dgrasp.spec import load_spec
+from dgrasp.tpose import sweep
 
 EXPERIMENTS = Path("experiments")
 RESULTS = Path("results")
@@ -186,8 +191,8 @@ PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 60  # the t_pose plane's lookup agai
 
 def run_plane_check(where: Where) -> None:
     """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
-    from dgrasp import tpose_plane
-    from dgrasp.results import RunFolder
+    from dgrasp.runs.folders import RunFolder
+    from dgrasp.tpose import plane as tpose_plane
 
     spec = load_spec(EXPERIMENTS / PLANE_SPEC)
     out = where.results / "tpose-plane"
@@ -256,7 +261,7 @@ ESTIMATE_TRIALS = 2  # timed trials per setting for --estimate (after one that w
 def estimate(studies: Sequence[Study], workers: int) -> str:
     """What each study costs: ESTIMATE_TRIALS trials of each of its settings timed here, one after another,
     scaled to its trial count; as a table of CPU seconds and of wall seconds on `workers` processes."""
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     rows, total = [], 0.0
     for study in studies:

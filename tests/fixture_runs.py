@@ -46,7 +46,7 @@ def spec_of(name: str):
 
 def run_setting(name: str, trials: int = TRIALS, reuse_world: bool = True) -> pd.DataFrame:
     """The setting's rows; recordings use a new World per trial (comparisons reuse them, as evaluations do)."""
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     spec = spec_of(name)
     return pd.DataFrame([run_trial(spec, i, reuse_world=reuse_world).row() for i in range(trials)])
@@ -56,13 +56,13 @@ SWEEP_YS = (0.4, 0.2, 0.0, -0.2, -0.4)
 
 
 def run_sweep_fixture() -> pd.DataFrame:
-    from dgrasp.sweep import run_sweep
+    from dgrasp.tpose.sweep import run_sweep
 
     return run_sweep(load_spec(ROOT / "experiments" / "tpose.yaml"), list(SWEEP_YS), workers=1)
 
 
 def wall_clock_columns() -> tuple[str, ...]:
-    from dgrasp.trial import WALL_CLOCK_COLUMNS
+    from dgrasp.trial.run import WALL_CLOCK_COLUMNS
 
     return (*WALL_CLOCK_COLUMNS, "ik_time_wall")
 
@@ -130,7 +130,7 @@ def build_tables() -> None:
     """Build the t_pose tables of TABLE_SPECS into tests/fixtures/tables/ (as the auto cache names them)."""
     import os
 
-    from dgrasp.sweep import tpose_table
+    from dgrasp.tpose.sweep import tpose_table
 
     target = ROOT / "tests" / "fixtures" / "tables"
     os.environ["DGRASP_CACHE"] = str(target.parent / "cache-build")

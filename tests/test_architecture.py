@@ -14,7 +14,14 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "dgrasp"
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
-PURE = ["dgrasp.spec", "dgrasp.paths", "dgrasp.profiles", "dgrasp.predict", "dgrasp.timing", "dgrasp.intercept"]
+PURE = [
+    "dgrasp.spec",
+    "dgrasp.motion.paths",
+    "dgrasp.motion.profiles",
+    "dgrasp.predict",
+    "dgrasp.planning.trapezoid",
+    "dgrasp.planning.interception",
+]
 
 
 def modules() -> list[Path]:

@@ -61,7 +61,7 @@ def test_an_occluded_or_absent_cube_gives_no_observation():
 
 
 def test_camera_trial_counts_frames_and_errors():
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     spec = with_overrides(load_spec(EXPERIMENTS / "smoke.yaml"), ["observer.type=camera", "observer.noise_std=0"])
     result = run_trial(spec, 0)
@@ -134,7 +134,7 @@ def test_the_perception_copy_hides_the_cube_wherever_the_arm_really_does():
 def test_a_camera_trial_watched_for_pictures_is_the_same_trial():
     # pictures load the full meshes into the world; perception renders its own copy, so nothing it sees changes
     from dgrasp.render.animation import row_differences
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     spec = with_overrides(load_spec(EXPERIMENTS / "smoke.yaml"), ["observer.type=camera", "observer.noise_std=0"])
     plain, watched = run_trial(spec, 1), run_trial(spec, 1, watch=lambda world, view: None)
@@ -155,7 +155,7 @@ def test_objects_whose_top_is_off_their_centre_are_located_from_their_views(sets
     comes from the long axis of the visible points against the nearest view's; from the top face's axis against
     the footprint's it was 22°, 78° and 10° off on average (the duck's a third of the time not seen at all). The
     oracle is the simulator's pose, at 10 points of the belt and 3 yaws each."""
-    from dgrasp.observe import make_observer
+    from dgrasp.trial.observers import make_observer
 
     spec = load_spec(EXPERIMENTS / "linear.yaml", [*sets, "observer.type=camera", "observer.noise_std=0"])
     rng, errors, yaw_errors = np.random.default_rng(1), [], []

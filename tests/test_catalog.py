@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from dgrasp import catalog
+from dgrasp.report import catalog
 from tests.conftest import ROOT
 
 FIXTURES = Path(__file__).parent / "fixtures" / "plots"
@@ -102,7 +102,7 @@ def test_trials_to_exceed_is_the_first_all_success_count_above_the_rate():
 
 
 def test_wilson_interval_matches_the_summary_fixture_and_evaluate():
-    from dgrasp.evaluate import wilson_interval as evaluate_wilson  # the one summary.csv is written with
+    from dgrasp.runs.batch import wilson_interval as evaluate_wilson  # the one summary.csv is written with
 
     low, high = catalog.wilson_interval(2, 3)
     assert (round(low, 4), round(high, 4)) == (0.2077, 0.9385)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from dgrasp.predict.change import CusumDetector
+from dgrasp.predict.configure import forgetting_factor, predictor_for
 from dgrasp.predict.predictor import ESS_FULL, PathPredictor
-from dgrasp.predict.setup import forgetting_factor, predictor_for
 from dgrasp.spec import ExperimentSpec, with_overrides
 
 RATE, NOISE = 60.0, 0.002

@@ -10,9 +10,9 @@ import pytest
 from typer.main import get_command
 from typer.testing import CliRunner
 
-from dgrasp import preflight
-from dgrasp.cli import app
-from dgrasp.runlock import RunLock
+from dgrasp.cli.app import app
+from dgrasp.runs import preflight
+from dgrasp.runs.lock import RunLock
 from tests.conftest import EXPERIMENTS, ROOT
 
 runner = CliRunner()
@@ -145,7 +145,7 @@ def test_help_has_no_raw_placeholders_and_shows_defaults(name):
 
 
 def test_defaults_are_shown_in_full():
-    from dgrasp.runner import default_workers
+    from dgrasp.jobs import default_workers
 
     text = " ".join(runner.invoke(app, ["evaluate", "--help"]).output.split())
     assert "[default: evaluate.trials]" in text
@@ -279,7 +279,7 @@ def test_a_run_folder_held_by_another_run_is_refused(tmp_path, command):
 
 
 def test_plot_without_out_writes_next_to_its_run_folder(tmp_path, monkeypatch):
-    from dgrasp import plots
+    from dgrasp.report import plots
 
     run = shutil.copytree(ROOT / "results" / "tpose", tmp_path / "runs" / "tpose")
     drawn = []

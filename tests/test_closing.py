@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.closing import CloseSchedule, close_schedule
-from dgrasp.grasp import PAD_HALF, SWEEP_STEP, sweep_reach
+from dgrasp.planning.closing import CloseSchedule, close_schedule
+from dgrasp.planning.grasp import PAD_HALF, SWEEP_STEP, sweep_reach
 
 OPENING, VELOCITY, SPEED = 0.08, 0.1, 0.2  # m, m/s (both fingers), m/s: the Panda's gripper, a belt at 0.2 m/s
 
@@ -161,7 +161,7 @@ def test_a_close_on_a_turning_cube_touches_it_square_for_small_yaw_errors(yaw_ra
     """A 5 cm cube turning at 2 rad/s grows across the closing line as fast as the pads close: timed to reach its
     width at the arrival, 3° of yaw error has them meet it 17° askew (the intercept controller's drops on the
     turntable at 0.3 m/s, 21° askew); closing turning_lag later, within the 3° themselves."""
-    from dgrasp.closing import YAW_MARGIN, turning_lag
+    from dgrasp.planning.closing import YAW_MARGIN, turning_lag
 
     width, velocity = 0.05, 0.1
     lag = turning_lag(width, velocity, yaw_rate)
@@ -178,7 +178,7 @@ def test_the_intercept_controller_grasps_a_cube_it_dropped_on_the_turntable():
     """Trial 18 of the circle at 0.3 m/s (seed 0): closed on time, the pads met the turning cube 21° askew and it
     slipped out during the lift; closed turning_lag later, it is grasped."""
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
     from tests.conftest import EXPERIMENTS
 
     result = run_trial(load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.3"]), 18)

@@ -6,12 +6,12 @@ import pytest
 
 from dgrasp.controllers import CONTROLLERS
 from dgrasp.controllers.base import Controller
-from dgrasp.env import Env
+from dgrasp.controllers.interface import FollowTrajectory, Perceive, Think
 from dgrasp.failures import Failure
-from dgrasp.interface import FollowTrajectory, Perceive, Think
+from dgrasp.planning.trapezoid import Trapezoid
 from dgrasp.spec import load_spec, with_overrides
-from dgrasp.timing import Trapezoid
-from dgrasp.trial import run_trial
+from dgrasp.trial.env import Env
+from dgrasp.trial.run import run_trial
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim

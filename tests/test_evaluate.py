@@ -6,10 +6,10 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dgrasp import evaluate
-from dgrasp.cli import app
+from dgrasp.cli.app import app
+from dgrasp.runs import batch as evaluate
 from dgrasp.spec import load_spec
-from dgrasp.trial import WALL_CLOCK_COLUMNS
+from dgrasp.trial.run import WALL_CLOCK_COLUMNS
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
@@ -83,7 +83,7 @@ def test_workers_do_not_change_the_results(serial, tmp_path):
 
 
 def test_trial_alone_equals_trial_in_a_batch(serial):
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     out, _ = serial
     batch = pd.read_csv(out / "trials.csv")

@@ -11,7 +11,7 @@ from dgrasp.spec import ExperimentSpec, with_overrides
 
 pytestmark = pytest.mark.sim
 
-from dgrasp.motion import grasp_height  # noqa: E402
+from dgrasp.planning.plans import grasp_height  # noqa: E402
 from dgrasp.sim import arm, moves  # noqa: E402
 from dgrasp.sim.arm import load_robot, new_client  # noqa: E402
 from dgrasp.sim.ik import IKSolver  # noqa: E402

@@ -19,7 +19,7 @@ def _read(text_or_path) -> pd.DataFrame:
 
 @pytest.mark.parametrize("name", list(fixture_runs.SETTINGS))
 def test_trial_rows_are_unchanged(name):
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     spec = fixture_runs.spec_of(name)
     first = 1 if spec.observer.type == "camera" else FIRST

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.grasp import FINGER_REACH, Grasp, Ungraspable, start_yaw, synthesize, too_heavy
+from dgrasp.planning.grasp import FINGER_REACH, Grasp, Ungraspable, start_yaw, synthesize, too_heavy
 from dgrasp.predict.yaw import YawOffset
 from dgrasp.spec import ExperimentSpec, SpecError, with_overrides
 
@@ -116,7 +116,7 @@ def test_object_keys_are_checked_by_shape(sets, fragment):
 
 
 def test_the_long_axis_of_a_footprint():
-    from dgrasp.grasp import principal_axis
+    from dgrasp.planning.grasp import principal_axis
 
     u, v = np.meshgrid(np.linspace(-0.03, 0.03, 13), np.linspace(-0.015, 0.015, 7))
     for yaw in (0.0, 0.7, 2.5):
@@ -130,8 +130,8 @@ def test_the_long_axis_of_a_footprint():
 def test_the_results_readme_has_a_row_per_object_setting(tmp_path):
     import pandas as pd
 
-    from dgrasp.catalog.objects import objects_section
-    from dgrasp.catalog.sources import Source
+    from dgrasp.report.catalog.object_rows import objects_section
+    from dgrasp.report.catalog.sources import Source
 
     summary = pd.DataFrame(
         [
@@ -158,7 +158,7 @@ def test_the_results_readme_has_a_row_per_object_setting(tmp_path):
 def test_the_pads_touch_where_the_material_is():
     """Two 5 × 2 cm blocks 6 cm apart along y, joined by a 1 cm bar: closing along x (the only direction that fits),
     the pads first touch the bar, 1 cm apart; without the bar they would close on nothing."""
-    from dgrasp.grasp import grip_width
+    from dgrasp.planning.grasp import grip_width
 
     blocks = [box(0.05, 0.02, 0.03) + np.array([0.0, y, 0.0]) for y in (-0.03, 0.03)]
     bar = box(0.01, 0.04, 0.03)

@@ -2,9 +2,8 @@
 
 import pytest
 
-from dgrasp import grid
-from dgrasp.grid import grid_points, split_values
-from dgrasp.spec import SpecError, load_spec
+from dgrasp.spec import SpecError, grid, load_spec
+from dgrasp.spec.grid import grid_points, split_values
 from tests.conftest import EXPERIMENTS
 
 SMOKE = load_spec(EXPERIMENTS / "smoke.yaml")

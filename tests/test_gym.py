@@ -12,7 +12,7 @@ gymnasium = pytest.importorskip("gymnasium")
 
 import dgrasp.gym  # noqa: E402  (registers the id)
 from dgrasp.gym.policies import TrackPolicy, run_episodes  # noqa: E402
-from dgrasp.metrics import WALL_CLOCK_COLUMNS  # noqa: E402
+from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS  # noqa: E402
 from tests.conftest import EXPERIMENTS  # noqa: E402
 
 pytestmark = pytest.mark.sim
@@ -37,7 +37,7 @@ def test_gymnasiums_env_checker_passes_without_warnings():
 
 def test_a_scripted_episode_is_the_evaluations_trial():
     """reset(seed=i) with the matching controller is trial i of `dgrasp evaluate`: the same row."""
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     env = make(spec=LINEAR, controller="track", overrides={"path.speed": 0.3})
     (info,) = run_episodes(env, TrackPolicy(env.unwrapped.experiment), [1])
@@ -145,8 +145,8 @@ def test_two_environments_run_in_an_async_vector_env():
 
 
 def test_the_observation_carries_each_observed_yaw_wrapped_and_flags_the_unseen():
+    from dgrasp.controllers.interface import Observation
     from dgrasp.gym.agent import ObservationBuffer, observe
-    from dgrasp.interface import Observation
 
     buffer = ObservationBuffer(4)
     buffer.recent.extend([Observation(0.0, 0.6, 0.1, 0.0, 3.5), Observation(0.1, 0.6, 0.2, 0.1)])  # a NaN yaw last

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from dgrasp.compute import Budget, ComputeLedger, ComputeModel
-from dgrasp.intercept import InterceptPlanner, Reach, arrival_time, path_headings
+from dgrasp.planning.compute import Budget, ComputeLedger, ComputeModel
+from dgrasp.planning.interception import InterceptPlanner, Reach, arrival_time, path_headings
 
 SOLVES = 3  # IK solves per candidate of the fake reach solvers
 

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from dgrasp import journal
-from dgrasp.journal import JournalError
+from dgrasp.runs import journal
+from dgrasp.runs.journal import JournalError
 
 A, B = "aaaaaaaaaaaa", "bbbbbbbbbbbb"
 

@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dgrasp.intercept import ARRIVE_TOL, arrival_time
-from dgrasp.odometry import BaseMotion
-from dgrasp.paths import from_spec
+from dgrasp.motion.odometry import BaseMotion
+from dgrasp.motion.paths import from_spec
+from dgrasp.planning.interception import ARRIVE_TOL, arrival_time
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.frame import RobotFrame
 from dgrasp.spec import ExperimentSpec, load_spec
-from dgrasp.trial import run_trial
+from dgrasp.trial.run import run_trial
 from tests.test_track import A_TOL, V_TOL
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,7 +77,7 @@ def test_a_static_path_stays_put_within_its_spread():
 
 
 def test_the_resting_object_sits_still_and_the_platform_carries_the_arm_on_its_odometry():
-    from dgrasp.env import Env
+    from dgrasp.trial.env import Env
 
     spec = load_spec(EXPERIMENTS / "mobile.yaml")
     with Env(spec, reuse=False) as env:

@@ -9,10 +9,10 @@ import pytest
 from typer.testing import CliRunner
 
 from dgrasp import reproduce
-from dgrasp.cli import app
-from dgrasp.grasp import Grasp
+from dgrasp.cli.app import app
+from dgrasp.planning.grasp import Grasp
 from dgrasp.spec import load_spec
-from dgrasp.trial import run_trial
+from dgrasp.trial.run import run_trial
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
@@ -83,8 +83,8 @@ def test_tracking_waits_for_the_pads_to_reach_a_waisted_objects_grip():
     grasp = object_grasp(spec)
     assert grasp.grip < grasp.width - 0.03
     from dgrasp.controllers import make_controller
-    from dgrasp.env import Env
-    from dgrasp.timing import gripper_close_time
+    from dgrasp.planning.trapezoid import gripper_close_time
+    from dgrasp.trial.env import Env
 
     with Env(spec) as env:
         controller = make_controller(spec)

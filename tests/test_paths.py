@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dgrasp import paths
+from dgrasp.motion import paths
 from dgrasp.spec import ExperimentSpec, with_overrides
 
 

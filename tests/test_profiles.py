@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp import paths, profiles
+from dgrasp.motion import paths, profiles
 from dgrasp.spec import ExperimentSpec, with_overrides
 
 PROFILES = {

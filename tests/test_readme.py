@@ -1,6 +1,6 @@
 import pytest
 
-from dgrasp.readme import BLOCKS, block_pattern
+from dgrasp.cli.docs import BLOCKS, block_pattern
 from tests.conftest import ROOT
 
 

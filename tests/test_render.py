@@ -11,7 +11,7 @@ from PIL import Image, ImageSequence
 
 from dgrasp import render
 from dgrasp.spec import load_spec
-from dgrasp.trial import run_trial
+from dgrasp.trial.run import run_trial
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim

@@ -49,7 +49,7 @@ def test_a_belt_that_speeds_up_after_commitment_is_caught_by_a_replan():
     """Trial 0 of experiments/profiles.yaml: committed at 0.66 s for y = 0.48 at 2.25 s, the belt steps from 0.1 to
     0.3 m/s at 1.43 s and the object would pass before the gripper is down. With re-planning the controller picks
     a point downstream from the hover pose and holds the object; without, the fingers close behind it."""
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     replan = load_spec(EXPERIMENTS / "profiles.yaml", ["predictor.detector=cusum"])
     paper = load_spec(EXPERIMENTS / "profiles.yaml", ["predictor.detector=cusum", "planner.max_replans=0"])
@@ -69,7 +69,7 @@ def test_the_tracking_controller_follows_the_same_step_and_detects_it():
     """The same trial with the tracking controller: the belt (moving the object by contact only) steps from 0.1
     to 0.3 m/s after it has chosen its meeting point; it re-aims as the prediction moves and grasps on the move,
     its local fit restarted by the detector."""
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
 
     row = run_trial(load_spec(EXPERIMENTS / "profiles.yaml", ["predictor.detector=cusum", "controller.type=track"]), 0)
     assert row.success, row.detail

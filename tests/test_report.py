@@ -7,10 +7,11 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dgrasp import catalog, report
-from dgrasp.cli import app
-from dgrasp.compare import power_note, rate_verdict, time_verdict
+from dgrasp.cli.app import app
 from dgrasp.failures import REASONS, markdown_list
+from dgrasp.report import catalog
+from dgrasp.report import readme as report
+from dgrasp.report.compare import power_note, rate_verdict, time_verdict
 from tests.conftest import ROOT
 
 FIXTURES = Path(__file__).parent / "fixtures" / "plots"

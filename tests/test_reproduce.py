@@ -4,8 +4,9 @@ first trial, and run end to end on one trial each of two of them."""
 import pandas as pd
 import pytest
 
-from dgrasp import evaluate, reproduce
+from dgrasp import reproduce
 from dgrasp.controllers import CONTROLLERS
+from dgrasp.runs import batch as evaluate
 
 
 def test_the_full_profile_is_the_headline_settings_for_every_controller():
@@ -45,7 +46,7 @@ def test_reproduce_full_runs_its_studies_and_writes_the_readme(tmp_path):
 
 
 def test_the_readme_reports_powered_settings_with_their_intervals():
-    from dgrasp.report import powered_section
+    from dgrasp.report.readme import powered_section
 
     base = {"grasp_time_mean": 2.1, "grasp_time_std": 0.1, "pred_error_mean": 0.002, "failures": ""}
     summary = pd.DataFrame(
@@ -79,7 +80,7 @@ def test_measured_costs_lists_each_run_folder_in_the_order_it_ran(tmp_path):
 
 def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeypatch):
     """Two forked workers first (nothing cached in this process yet), then one: the same files and lines."""
-    from dgrasp import pictures
+    from dgrasp.render import pictures
 
     monkeypatch.setattr(pictures, "ANIMATIONS", ())  # the GIFs take seconds each; the scene and objects suffice
     named = {"cuboid": reproduce.OBJECT_SETS["cuboid"], "duck": reproduce.OBJECT_SETS["duck"]}

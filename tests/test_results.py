@@ -6,8 +6,9 @@ import subprocess
 import pandas as pd
 import pytest
 
-from dgrasp import results
-from dgrasp.results import RunFolder, atomic_write_csv, atomic_write_text, git_state
+from dgrasp.files import atomic_write_csv, atomic_write_text
+from dgrasp.runs import folders as results
+from dgrasp.runs.folders import RunFolder, git_state
 from dgrasp.spec import ExperimentSpec, load_spec
 
 

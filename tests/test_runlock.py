@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from dgrasp.runlock import LOCK_NAME, Holder, LockError, RunLock, check_free, stale_note
+from dgrasp.runs.lock import LOCK_NAME, Holder, LockError, RunLock, check_free, stale_note
 
 
 def dead_pid() -> int:
@@ -27,7 +27,7 @@ def test_a_second_lock_is_refused_naming_the_holder(tmp_path):
 
 HOLD = """
 import time
-from dgrasp.runlock import RunLock
+from dgrasp.runs.lock import RunLock
 with RunLock({folder!r}, "A"):
     print("held", flush=True)
     time.sleep(30)

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from dgrasp import runner
+from dgrasp import jobs as runner
 
 
 def square(x):

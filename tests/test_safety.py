@@ -16,11 +16,13 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dgrasp import evaluate, results, sweep
-from dgrasp.cli import app
+from dgrasp.cli.app import app
 from dgrasp.failures import Failure
+from dgrasp.runs import batch as evaluate
+from dgrasp.runs import folders as results
 from dgrasp.spec import load_spec
-from dgrasp.trial import WALL_CLOCK_COLUMNS
+from dgrasp.tpose import sweep
+from dgrasp.trial.run import WALL_CLOCK_COLUMNS
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim

@@ -8,8 +8,10 @@ import pandas as pd
 import pytest
 from matplotlib.container import ErrorbarContainer
 
-from dgrasp import catalog, evaluate, plots, reproduce
-from dgrasp.catalog import Source
+from dgrasp import reproduce
+from dgrasp.report import catalog, plots
+from dgrasp.report.catalog import Source
+from dgrasp.runs import batch as evaluate
 from dgrasp.spec import load_spec
 from tests.conftest import EXPERIMENTS
 

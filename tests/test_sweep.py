@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from dgrasp import sweep
-from dgrasp.cli import app
+from dgrasp.cli.app import app
 from dgrasp.spec import SpecError, load_spec, with_overrides
+from dgrasp.tpose import sweep
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim

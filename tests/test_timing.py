@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dgrasp.timing import TPoseTable, Trapezoid, gripper_close_time
+from dgrasp.planning.trapezoid import TPoseTable, Trapezoid, gripper_close_time
 
 V = np.array([2.0, 1.0, 3.0])
 A = np.array([10.0, 5.0, 20.0])

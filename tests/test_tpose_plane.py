@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from dgrasp.planning.trapezoid import TPosePlane, TPoseTable
 from dgrasp.spec import ExperimentSpec, with_overrides
-from dgrasp.timing import TPosePlane, TPoseTable
 
 
 def plane_of(fn, nx=4, ny=5, nk=6):
@@ -43,7 +43,7 @@ def test_the_line_table_reads_points_by_their_y():
 
 
 def test_which_table_the_planner_reads():
-    from dgrasp.tpose_plane import uses_plane
+    from dgrasp.tpose.plane import uses_plane
 
     assert not uses_plane(ExperimentSpec())
     assert uses_plane(with_overrides(ExperimentSpec(), ["path.angle=30"]))
@@ -56,7 +56,7 @@ def test_which_table_the_planner_reads():
 def test_a_small_plane_matches_executed_moves_and_is_cached():
     """A plane over a 0.4 m × 0.4 m patch of table: the planned times it holds match executed moves within
     0.01 s at its own grid points, its lookup between them within 0.2 s, and a second call reads the cache."""
-    from dgrasp import tpose_plane
+    from dgrasp.tpose import plane as tpose_plane
 
     sets = ["arm.hover=0.25", "scene.table_x=[0.4, 0.8]", "scene.table_y=[-0.2, 0.2]", "path.start_y=0.15"]
     spec = with_overrides(ExperimentSpec(), [*sets, "path.ramp=0", "planner.tpose_grid=plane"])

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp import otg
-from dgrasp.controllers.reference import Carry, HeightSchedule, grasp_yaw, nearest_equivalent, object_motion
-from dgrasp.motion import down_quaternion
-from dgrasp.rates import least_peak_velocity, limited, peak_ratio
+from dgrasp.controllers.grasp_frame import Carry, HeightSchedule, grasp_yaw, nearest_equivalent, object_motion
+from dgrasp.planning import otg
+from dgrasp.planning.plans import down_quaternion
+from dgrasp.planning.rates import least_peak_velocity, limited, peak_ratio
 
 V_TOL, A_TOL = 1.02, 1.15  # measured joints against the datasheet: see the README's note on the peak ratios
 
@@ -55,7 +55,7 @@ def test_a_driving_fetch_holds_its_descent_while_off_the_cube_and_grasps_it():
     """Trial 8 of mobile.yaml: the base brakes while the Fetch tracks and the hand falls 11 mm behind; with the
     descent held until it is back on the cube it grasps it (without the hold its palm hit the cube)."""
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
     from tests.conftest import EXPERIMENTS
 
     spec = load_spec(EXPERIMENTS / "mobile.yaml", ["robot=fetch", "controller.type=track"])
@@ -120,7 +120,7 @@ def test_an_online_trajectory_that_would_leave_a_joints_range_is_refused():
 @pytest.mark.parametrize("speed", [0.2, 0.7])
 def test_a_track_trial_grasps_on_the_move_within_the_joint_limits(speed):
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
     from tests.conftest import EXPERIMENTS
 
     sets = [f"path.speed={speed}", "path.start_distance=0.6"]
@@ -142,7 +142,7 @@ def test_the_fast_belt_cell_grasps_at_1_m_s_within_the_joint_limits(direction, s
     over the belt's middle, the hand fully open) finds no meeting."""
     from dgrasp.failures import Failure
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
     from tests.conftest import EXPERIMENTS
 
     sides = [f"path.direction={direction}", f"arm.pregrasp=[0.7,{side}]"]
@@ -160,11 +160,11 @@ def test_the_fast_belt_cell_grasps_at_1_m_s_within_the_joint_limits(direction, s
 def test_the_velocity_layer_keeps_speed_acceleration_and_range():
     """Driven far too fast, for long: every step's commanded joint velocity and acceleration stay within the limits,
     and joints brake to rest at the end of their range instead of hitting it."""
-    from dgrasp.compute import ComputeLedger, ComputeModel
-    from dgrasp.env import setting_resources
+    from dgrasp.planning.compute import ComputeLedger, ComputeModel
     from dgrasp.sim.kinematics import Kinematics
     from dgrasp.sim.servo import RANGE_MARGIN, VelocityServo
     from dgrasp.spec import ExperimentSpec
+    from dgrasp.trial.env import setting_resources
 
     spec = ExperimentSpec()
     res, table = setting_resources(spec)
@@ -190,7 +190,7 @@ def test_carrying_the_cube_off_a_turntable_brakes_the_wrist_before_its_range_end
     2.4 rad/s into the end of its range; the velocity layer's common scaling left it too fast to stop, the joint
     stopped dead at its limit and the acceleration peaked at 2.7x the datasheet."""
     from dgrasp.spec import load_spec
-    from dgrasp.trial import run_trial
+    from dgrasp.trial.run import run_trial
     from tests.conftest import EXPERIMENTS
 
     spec = load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.2", "controller.type=track"])

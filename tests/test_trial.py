@@ -5,7 +5,7 @@ import math
 import pytest
 
 from dgrasp.spec import load_spec, with_overrides
-from dgrasp.trial import WALL_CLOCK_COLUMNS, run_trial
+from dgrasp.trial.run import WALL_CLOCK_COLUMNS, run_trial
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
@@ -69,7 +69,7 @@ def test_every_solve_the_ik_layer_makes_is_charged_and_the_model_is_near_the_wal
     of it at load average 8), their CPU time does not."""
     import time
 
-    from dgrasp.env import setting_resources
+    from dgrasp.trial.env import setting_resources
 
     ik = setting_resources(smoke)[0].ik
     before = ik.calls

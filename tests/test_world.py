@@ -7,12 +7,12 @@ from dgrasp.spec import ExperimentSpec, with_overrides
 
 pytestmark = pytest.mark.sim
 
-from dgrasp.motion import grasp_height  # noqa: E402
+from dgrasp.planning.plans import grasp_height  # noqa: E402
 from dgrasp.sim import moves  # noqa: E402
 from dgrasp.sim.ik import IKSolver  # noqa: E402
 from dgrasp.sim.robots import PANDA  # noqa: E402
 from dgrasp.sim.world import World, WorldError  # noqa: E402
-from dgrasp.trace import trace  # noqa: E402
+from dgrasp.trial.trace import trace  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +117,7 @@ def test_the_pregrasp_wrist_is_nearest_the_middle_of_its_range(ik, pregrasp, tur
     """The pre-grasp pose: the IK answer nearest the ready pose, its wrist turned by π if that centres it (the grasp
     frame stays put, its yaw a half turn on). On the robot's axis and 0.3 m to its left the answer is kept; 0.3 m to
     its right the answer's joint 7 is 1.78 rad, 1.19 rad from its limit, which a belt run past it reaches."""
-    from dgrasp.motion import PREGRASP_YAW, down_quaternion
+    from dgrasp.planning.plans import PREGRASP_YAW, down_quaternion
     from dgrasp.sim.ik import quaternion_angle
     from dgrasp.sim.kinematics import pregrasp_joints
 
@@ -135,7 +135,7 @@ def test_the_pregrasp_wrist_is_nearest_the_middle_of_its_range(ik, pregrasp, tur
 
 @pytest.fixture(scope="module")
 def sweep_points():
-    from dgrasp.sim.tpose import SweepContext
+    from dgrasp.sim.move_timer import SweepContext
 
     ctx = SweepContext(ExperimentSpec())
     return [ctx.measure(i, y) for i, y in enumerate(np.linspace(0.4, -0.4, 5))]
@@ -148,7 +148,7 @@ def test_planned_arm_moves_take_the_planned_time(sweep_points):
 
 
 def test_sweep_points_do_not_leak_into_each_other():
-    from dgrasp.sim.tpose import SweepContext
+    from dgrasp.sim.move_timer import SweepContext
 
     ctx = SweepContext(ExperimentSpec())
     a = ctx.measure(0, 0.2)
@@ -160,7 +160,7 @@ def test_sweep_points_do_not_leak_into_each_other():
 def test_a_moving_base_is_left_out_of_the_sweep():
     """The t_pose table is the arm's relative to its base (its key has no base, so any spec of that key may
     build the cached table): a spec whose base drives measures what the fixed base measures."""
-    from dgrasp.sim.tpose import SweepContext
+    from dgrasp.sim.move_timer import SweepContext
 
     driving = ExperimentSpec.model_validate({"base": {"velocity": [0, 0.1], "start": [0, -0.2], "stop_at": 5}})
     fixed, moving = SweepContext(ExperimentSpec()).measure(0, 0.1), SweepContext(driving).measure(0, 0.1)
@@ -222,7 +222,7 @@ SPEED_PROFILES = {
 def test_the_measured_speed_follows_the_profile(name):
     """The object, carried by contact only, moves at the profile's speed within 2 % away from the instants of
     change (measured over 50 ms windows; where the carrier stands, within 2 % of the top speed)."""
-    from dgrasp.trace import away_from_changes
+    from dgrasp.trial.trace import away_from_changes
 
     start = [] if "circle" in name else ["path.start_distance=0.7"]
     spec = with_overrides(ExperimentSpec(), [*start, *SPEED_PROFILES[name]])

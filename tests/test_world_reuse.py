@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp import env
 from dgrasp.spec import ExperimentSpec, load_spec, with_overrides
-from dgrasp.trial import WALL_CLOCK_COLUMNS, run_trial
+from dgrasp.trial import env
+from dgrasp.trial.run import WALL_CLOCK_COLUMNS, run_trial
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim

@@ -16,8 +16,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from dgrasp.controllers.interface import Command, StepResult
 from dgrasp.failures import Failure
-from dgrasp.interface import Command, StepResult
 
 
 class Phase(str, Enum):
@@ -146,9 +146,9 @@ class Controller(ABC):
         fingers reach the object's width; with `to_grip`, until the pads reach its grip where that is narrower: for
         a hand that holds the object centred, and as the longest close a waiting hand may need) and the yaw
         estimator `yaws`. False, the trial finished as `ungraspable`, when there is none."""
-        from dgrasp.grasp import Ungraspable
+        from dgrasp.planning.grasp import Ungraspable
+        from dgrasp.planning.trapezoid import gripper_close_time
         from dgrasp.predict.yaw import YawOffset
-        from dgrasp.timing import gripper_close_time
 
         self.grasp = robot.grasp
         if isinstance(self.grasp, Ungraspable):
@@ -191,7 +191,7 @@ class Controller(ABC):
         return Failure.NOT_ATTEMPTED
 
     def metrics(self) -> dict:
-        """The controller's own columns of trials.csv (see dgrasp.metrics.TrialResult)."""
+        """The controller's own columns of trials.csv (see dgrasp.trial.recorder.TrialResult)."""
         return {}
 
     def view(self) -> TrialView:

@@ -17,20 +17,20 @@ import math
 
 import numpy as np
 
-from dgrasp.closing import CloseSchedule, close_schedule, turning_lag
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
-from dgrasp.controllers.reference import SYMMETRY, object_motion
+from dgrasp.controllers.grasp_frame import SYMMETRY, object_motion
+from dgrasp.controllers.interface import FollowTrajectory, Perceive, SetGripper, StepResult
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
-from dgrasp.intercept import InterceptPlan, InterceptPlanner
-from dgrasp.interface import FollowTrajectory, Perceive, SetGripper, StepResult
-from dgrasp.motion import PREGRASP_YAW
-from dgrasp.observe import yaw_period
+from dgrasp.planning.closing import CloseSchedule, close_schedule, turning_lag
+from dgrasp.planning.interception import InterceptPlan, InterceptPlanner
+from dgrasp.planning.plans import PREGRASP_YAW
+from dgrasp.planning.trapezoid import gripper_close_time
+from dgrasp.predict.configure import predictor_for
 from dgrasp.predict.frame import in_robot_frame
-from dgrasp.predict.setup import predictor_for
 from dgrasp.predict.yaw import headings
-from dgrasp.timing import gripper_close_time
+from dgrasp.trial.observers import yaw_period
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)

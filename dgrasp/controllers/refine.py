@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dgrasp.intercept import arrival_time
+from dgrasp.planning.interception import arrival_time
 
 REFINE_WINDOW = 0.5  # arrival-time refinement searches ± this around the current estimate (s)
 MAX_CORRECTIONS = 3  # gripper shifts while waiting for the object

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.intercept import arrival_time, resting
+from dgrasp.planning.interception import arrival_time, resting
 
 ARRIVAL_WINDOW = 3.0  # s: the arrival is searched this far either side of the planned time (a stop moves it far)
 ARRIVAL_DT = 0.005  # s

@@ -14,8 +14,9 @@ import math
 
 import numpy as np
 
+from dgrasp.controllers.approach import Servo
 from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
-from dgrasp.controllers.reference import (
+from dgrasp.controllers.grasp_frame import (
     SYMMETRY,
     Carry,
     HeightSchedule,
@@ -24,14 +25,13 @@ from dgrasp.controllers.reference import (
     nearest_equivalent,
     object_motion,
 )
-from dgrasp.controllers.servo import Servo
+from dgrasp.controllers.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
 from dgrasp.failures import Failure
-from dgrasp.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
-from dgrasp.motion import PREGRASP_YAW
+from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.change import make_detector
+from dgrasp.predict.configure import predictor_for
 from dgrasp.predict.frame import in_robot_frame
-from dgrasp.predict.setup import predictor_for
 
 SETTLE = 0.1  # s after the fingers reach the object (its grip) before the lift
 LIFT_HOLD = 0.3  # s held at lift height before judging

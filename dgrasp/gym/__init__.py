@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import gymnasium
 
-from dgrasp.gym.env import DynamicGraspEnv, resolve_spec
+from dgrasp.gym.dynamic_grasp import DynamicGraspEnv, resolve_spec
 
 ENV_ID = "dgrasp/DynamicGrasp-v0"
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="dgrasp.gym.env:DynamicGraspEnv", nondeterministic=False)
+    gymnasium.register(id=ENV_ID, entry_point="dgrasp.gym.dynamic_grasp:DynamicGraspEnv", nondeterministic=False)
 
 __all__ = ["ENV_ID", "DynamicGraspEnv", "resolve_spec"]

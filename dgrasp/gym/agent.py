@@ -15,8 +15,8 @@ from collections import deque
 import numpy as np
 
 from dgrasp.controllers.base import Controller, Phase
-from dgrasp.controllers.reference import grasp_yaw
-from dgrasp.interface import GraspVelocity, Observation, SetGripper, StepResult
+from dgrasp.controllers.grasp_frame import grasp_yaw
+from dgrasp.controllers.interface import GraspVelocity, Observation, SetGripper, StepResult
 
 ACTION_NAMES = ("vx", "vy", "vz", "yaw_rate", "gripper")
 LINEAR_MAX = 1.0  # m/s: the action's bound on each linear component

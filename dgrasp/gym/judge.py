@@ -1,4 +1,4 @@
-"""The Gymnasium environment's judge of an agent's grasp, with the simulator's truth (like dgrasp.metrics).
+"""The Gymnasium environment's judge of an agent's grasp, with the simulator's truth (like dgrasp.trial.recorder).
 
 Success is `dgrasp evaluate`'s criterion (dgrasp.sim.moves.held): the object between the fingers and at least half
 the lift height above its carrier. A drop: the object was lifted in the closed hand (1 cm or more above its rest)

@@ -14,10 +14,10 @@ import math
 
 import numpy as np
 
-from dgrasp.controllers.reference import nearest_equivalent
+from dgrasp.controllers.grasp_frame import nearest_equivalent
 from dgrasp.gym.agent import LINEAR_MAX, YAW_RATE_MAX
-from dgrasp.motion import grasp_height
-from dgrasp.timing import gripper_close_time
+from dgrasp.planning.plans import grasp_height
+from dgrasp.planning.trapezoid import gripper_close_time
 
 SETTLE = 0.1  # s after the fingers reach the object's width before the lift
 WRIST_RANGE = 2.5  # rad: the grasp yaw is chosen to keep the last joint within this of zero

@@ -2,8 +2,8 @@
 
 The predictor fits what the robot observes, the object's path in the table frame. A controller plans in the frame of
 its own base, translated to the base's home position: the frame its IK, its t_pose table and its joint commands
-live in. `RobotFrame` offsets every prediction by the base's own motion (its odometry, dgrasp.odometry), so a point
-predicted for time t is where the object will be relative to where the base will be at t. With a base that never
+live in. `RobotFrame` offsets every prediction by the base's own motion (its odometry, dgrasp.motion.odometry), so
+a point predicted for time t is where the object will be relative to where the base will be at t. With a base that never
 moves the offset is exactly zero and predictions are the predictor's own, bit for bit.
 
 Headings: an object's heading is its direction of motion in the table frame, not relative to the moving base. When
@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from dgrasp.odometry import STILL, BaseMotion
+from dgrasp.motion.odometry import STILL, BaseMotion
 
 SLOW = 0.01  # m/s: below this predicted speed an object's heading is its observed yaw
 DIFF_DT = 0.01  # s: central difference of the table-frame prediction
@@ -70,8 +70,8 @@ class RobotFrame:
 
 
 def in_robot_frame(predictor, spec) -> RobotFrame:
-    """The controller's view of `predictor` for the spec's base (dgrasp.odometry.base_motion)."""
-    from dgrasp.odometry import base_motion
+    """The controller's view of `predictor` for the spec's base (dgrasp.motion.odometry.base_motion)."""
+    from dgrasp.motion.odometry import base_motion
 
     base = base_motion(spec)
     return RobotFrame(predictor, base, base.moves or spec.path.type == "static")

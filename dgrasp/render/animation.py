@@ -27,7 +27,7 @@ from PIL import Image
 from dgrasp.render.overlay import PATH_AHEAD_S, Overlay, outcome_text, overlay_for
 from dgrasp.render.sinks import GifSink, Mp4Sink, check_output
 from dgrasp.spec import ExperimentSpec
-from dgrasp.trial import WALL_CLOCK_COLUMNS, TrialResult, TrialView, run_trial
+from dgrasp.trial.run import WALL_CLOCK_COLUMNS, TrialResult, TrialView, run_trial
 
 
 @dataclass(frozen=True)
@@ -152,7 +152,7 @@ def render_trial(
     Raises ValueError for a bad `path` (see `check_output`) or camera preset. The trial runs twice: once plain (its
     row is the reference, and its length sizes the progress bar), once rendered.
     """
-    from dgrasp.runner import rich_progress
+    from dgrasp.jobs import rich_progress
     from dgrasp.sim.render_frames import FrameCamera, camera_pose
 
     path = Path(path)
@@ -199,8 +199,8 @@ def render_trial(
 def start_time(spec: ExperimentSpec) -> float:
     """The trial's first sim time: the start of the carrier's ramp (−ramp; the start jitter shifts the path, not
     the clock)."""
-    from dgrasp import paths
-    from dgrasp.spec.paths import ROBOT_BASE_XY
+    from dgrasp.motion import paths
+    from dgrasp.spec.path_section import ROBOT_BASE_XY
 
     return float(paths.from_spec(spec.path, base=ROBOT_BASE_XY[spec.robot]).profile.start_time)
 

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from dgrasp.trial import TrialResult, TrialView
+from dgrasp.trial.run import TrialResult, TrialView
 
 PATH_DT = 0.02  # true path sample spacing (s)
 PATH_AHEAD_S = 2.0  # the true and the predicted path are drawn up to the trial's end plus this (s)

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from dgrasp.files import atomic_write_bytes
 from dgrasp.render.animation import start_time
 from dgrasp.render.overlay import BOX, PATH_AHEAD_S, TEXT, Overlay, dashes, font, overlay_for, project
-from dgrasp.results import atomic_write_bytes
 from dgrasp.spec import ExperimentSpec
-from dgrasp.trial import TrialView, run_trial
+from dgrasp.trial.run import TrialView, run_trial
 
 SCENE_PHASES = ("descending", "waiting", "moving", "observing")  # the scene shows the first of these reached
 CAMERA_GLYPH = (255, 120, 0)  # orange

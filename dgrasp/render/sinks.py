@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from dgrasp.files import atomic_write_bytes
 from dgrasp.render.overlay import OVERLAY_COLOURS
-from dgrasp.results import atomic_write_bytes
 
 MP4_NEEDS_EXTRA = 'an .mp4 needs the optional extra: pip install -e ".[video]"'
 FORMATS = (".gif", ".mp4")

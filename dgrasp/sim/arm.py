@@ -9,9 +9,9 @@ import numpy as np
 import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
+from dgrasp.planning.trapezoid import Trapezoid
 from dgrasp.sim import console_to_log
 from dgrasp.sim.robots import RobotModel
-from dgrasp.timing import Trapezoid
 
 
 class Client(BulletClient):
@@ -231,7 +231,9 @@ class Arm:
     def _sample(self, t: float) -> tuple[list[float], list[float]]:
         """The running motion's targets at t (s), as lists: from the series sampled at the first step for every
         step to the motion's end (t advancing by dt), or sampled alone when t is not the series' next time."""
-        if not hasattr(self.motion, "sample_series"):  # an online trajectory (dgrasp.otg): sampled step by step
+        if not hasattr(
+            self.motion, "sample_series"
+        ):  # an online trajectory (dgrasp.planning.otg): sampled step by step
             q, qd = self.motion.sample(t - self.motion_start)
             return q.tolist(), qd.tolist()
         series = self._series

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from dgrasp.grasp import principal_axis
+from dgrasp.planning.grasp import principal_axis
 
 TOP_BAND = 0.002  # lifted points this close to the highest belong to the top face (m)
 MIN_PIXELS = 12  # fewer object pixels than this: not seen

@@ -15,8 +15,8 @@ import numpy as np
 import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
-from dgrasp import paths
-from dgrasp.spec.paths import PLATE_MARGIN, TURNTABLE_MARGIN
+from dgrasp.motion import paths
+from dgrasp.spec.path_section import PLATE_MARGIN, TURNTABLE_MARGIN
 
 
 class Carrier(ABC):

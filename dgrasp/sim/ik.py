@@ -10,8 +10,8 @@ import time
 import numpy as np
 import pybullet as pb
 
-from dgrasp.compute import Budget, ComputeLedger
-from dgrasp.motion import IKResult, timed_out_answer
+from dgrasp.planning.compute import Budget, ComputeLedger
+from dgrasp.planning.plans import IKResult, timed_out_answer
 from dgrasp.sim.arm import load_robot, new_client
 from dgrasp.sim.robots import RobotModel, down_quaternion
 

@@ -11,17 +11,17 @@ from collections.abc import Callable
 
 import numpy as np
 
-from dgrasp.compute import Budget, ComputeLedger, ComputeModel
-from dgrasp.intercept import Reach
-from dgrasp.motion import PREGRASP_YAW, IKResult, MovePlan, grasp_height, grasp_solves
-from dgrasp.otg import Limits
+from dgrasp.planning.compute import Budget, ComputeLedger, ComputeModel
+from dgrasp.planning.interception import Reach
+from dgrasp.planning.otg import Limits
+from dgrasp.planning.plans import PREGRASP_YAW, IKResult, MovePlan, grasp_height, grasp_solves
+from dgrasp.planning.trapezoid import TPosePlane, TPoseTable
 from dgrasp.sim import moves
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.ik import ChargedIK
 from dgrasp.sim.objects import pad_z
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
-from dgrasp.timing import TPosePlane, TPoseTable
 
 
 class ArmResources:

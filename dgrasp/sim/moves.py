@@ -10,12 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.motion import GraspPlan, MovePlan, grasp_height, vertical_waypoints
+from dgrasp.planning.plans import GraspPlan, MovePlan, grasp_height, vertical_waypoints
+from dgrasp.planning.trapezoid import Trapezoid, gripper_close_time
 from dgrasp.sim.arm import Arm
 from dgrasp.sim.ik import IKSolver
 from dgrasp.sim.world import World
 from dgrasp.spec import ExperimentSpec
-from dgrasp.timing import Trapezoid, gripper_close_time
 
 
 def plan_transfer(

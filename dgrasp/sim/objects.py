@@ -18,9 +18,9 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
-from dgrasp.grasp import CLEARANCE, Grasp, Ungraspable, pad_height, quaternion_matrix, synthesize, too_heavy
+from dgrasp.planning.grasp import CLEARANCE, Grasp, Ungraspable, pad_height, quaternion_matrix, synthesize, too_heavy
 from dgrasp.sim.arm import new_client
-from dgrasp.spec.objects import ObjectSpec, mesh_urdf
+from dgrasp.spec.object_section import ObjectSpec, mesh_urdf
 
 CYLINDER_SIDES = 64  # polygon standing for a cylinder's hull
 SETTLE_S = 1.5  # s of physics for a mesh object to come to rest on the floor

@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
-from dgrasp.odometry import BaseMotion
+from dgrasp.motion.odometry import BaseMotion
 
 MAX_FORCE = 50_000.0  # N: the constraint's strength; far above what the arm's motors push back with
 # Bullet's multibody constraint corrects ERP = 0.2 of its error per step (changeConstraint's erp does not reach it)

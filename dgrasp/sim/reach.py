@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from dgrasp import paths
-from dgrasp.motion import grasp_height
+from dgrasp.motion import paths
+from dgrasp.planning.plans import grasp_height
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
-from dgrasp.spec.paths import ROBOT_BASE_XY
+from dgrasp.spec.path_section import ROBOT_BASE_XY
 
 SAMPLE_DT = 0.1  # s between path samples
 

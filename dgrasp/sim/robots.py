@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pybullet_data
 
-from dgrasp.motion import down_quaternion  # noqa: F401  (re-exported: the grasp frame convention)
+from dgrasp.planning.plans import down_quaternion  # noqa: F401  (re-exported: the grasp frame convention)
 from dgrasp.sim import fetch_urdf
-from dgrasp.spec.paths import ROBOT_BASE_XY
+from dgrasp.spec.path_section import ROBOT_BASE_XY
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 

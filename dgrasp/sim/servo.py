@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from dgrasp.motion import rotation_error
-from dgrasp.rates import DAMPING, nearest_velocity
+from dgrasp.planning.plans import rotation_error
+from dgrasp.planning.rates import DAMPING, nearest_velocity
 
 TILT_GAIN = 10.0  # 1/s: the tilt of the grasp frame from straight down is corrected at this rate
 MARGIN = 0.95  # of the velocity and acceleration limits

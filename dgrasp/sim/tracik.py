@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dgrasp.motion import IKResult
+from dgrasp.planning.plans import IKResult
 from dgrasp.sim import console_to_log
 from dgrasp.sim.ik import IKSolver, quaternion_angle
 from dgrasp.sim.robots import RobotModel, down_quaternion

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.grasp import covariance_axis
+from dgrasp.planning.grasp import covariance_axis
 
 VIEW_YAWS = 36  # views over a whole turn, 10° apart
 

@@ -12,16 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp import paths
-from dgrasp.grasp import Grasp, quaternion_matrix, start_yaw
-from dgrasp.odometry import base_motion
+from dgrasp.motion import paths
+from dgrasp.motion.odometry import base_motion
+from dgrasp.planning.grasp import Grasp, quaternion_matrix, start_yaw
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.carriers import box, make_carrier
 from dgrasp.sim.objects import OBJECTS, built_orientation, object_grasp, rest_pose
 from dgrasp.sim.platform import Platform
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
-from dgrasp.spec.paths import ROBOT_BASE_XY
+from dgrasp.spec.path_section import ROBOT_BASE_XY
 
 TABLE_THICKNESS = 0.05
 
@@ -61,7 +61,7 @@ class World:
     ):
         """`visual`: load the robot's visual meshes, for pictures (default: no; the perception camera renders a copy
         of the world drawn from cheaper geometry, `perception()`). `path_rng` draws what the path leaves to chance
-        (a belt pose, a profile's changes; dgrasp.paths.from_spec); without it ranges take their midpoints."""
+        (a belt pose, a profile's changes; dgrasp.motion.paths.from_spec); without it ranges take their midpoints."""
         self.spec = spec
         self.path_rng = path_rng
         self.with_object = with_object

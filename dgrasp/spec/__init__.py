@@ -13,7 +13,7 @@ from dgrasp.spec.loading import (
     validate_spec,
     with_overrides,
 )
-from dgrasp.spec.paths import PATH_MODELS, CircularPathSpec, LinearPathSpec, PathSpec, SinusoidalPathSpec
+from dgrasp.spec.path_section import PATH_MODELS, CircularPathSpec, LinearPathSpec, PathSpec, SinusoidalPathSpec
 from dgrasp.spec.reference import reference, reference_markdown
 from dgrasp.spec.schema import ExperimentSpec
 from dgrasp.spec.types import SpecError

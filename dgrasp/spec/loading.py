@@ -14,8 +14,8 @@ from typing import Any, Union, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from dgrasp.spec.paths import PATH_MODELS
-from dgrasp.spec.profiles import PROFILE_MODELS
+from dgrasp.spec.path_section import PATH_MODELS
+from dgrasp.spec.profile_section import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
 from dgrasp.spec.types import SpecError
 from dgrasp.spec.yamlio import parse_yaml

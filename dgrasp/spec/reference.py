@@ -9,8 +9,8 @@ from typing import Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel
 
-from dgrasp.spec.paths import PATH_MODELS
-from dgrasp.spec.profiles import PROFILE_MODELS
+from dgrasp.spec.path_section import PATH_MODELS
+from dgrasp.spec.profile_section import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
 
 _BOUNDS = (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤"))

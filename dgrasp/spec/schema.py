@@ -12,9 +12,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
-from dgrasp.spec.mobile import BaseSpec, base_problem
-from dgrasp.spec.objects import ObjectSpec
-from dgrasp.spec.paths import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
+from dgrasp.spec.base_section import BaseSpec, base_problem
+from dgrasp.spec.object_section import ObjectSpec
+from dgrasp.spec.path_section import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.types import Int, Num, Pair, Section
 
 Degree = Annotated[Int, Field(ge=0, le=4)]

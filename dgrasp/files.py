@@ -1,0 +1,49 @@
+"""Files written so that a reader sees the old version or the new one, never a part (atomic replace), with the
+usual permissions (readable by group and others as the umask allows)."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+
+def file_mode() -> int:
+    """The mode a new file gets from open(): 0o666 less the umask (group/other-readable under the usual 022)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write `data` to `path` so that readers see the old file or the new one, never a part. The file gets the
+    usual mode (file_mode), not mkstemp's 0600, so a shared cache stays readable by the group."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.fchmod(fd, file_mode())
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | Path, data: object) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+
+
+def atomic_write_csv(path: str | Path, frame: pd.DataFrame) -> None:
+    """Write a DataFrame as CSV (no index, '\\n' line endings, floats at full precision)."""
+    atomic_write_text(path, frame.to_csv(index=False, lineterminator="\n"))

@@ -1,0 +1,214 @@
+"""`DynamicGraspEnv`: one dgrasp trial as a Gymnasium episode (see docs/gym.md).
+
+An episode is a `dgrasp.trial.run.TrialRun` over a `dgrasp.trial.env.Env`, driven one control tick (1/control_hz
+of sim time) at a time: the same world, observer, compute charging and recorder as `dgrasp evaluate`, so the episode's
+`info["result"]` is a trials.csv row. Seeds: `reset(seed=s)` runs trial s of the spec (its generator is
+SeedSequence([spec.seed, s]), as in `dgrasp evaluate`); `reset()` draws a trial from np_random. With
+`controller=None` the actions drive the arm; with `controller="track"` (or "intercept") that scripted controller
+drives it and the actions are ignored: its episodes are the evaluation's trials, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import ClassVar
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from dgrasp.controllers import CONTROLLERS, make_controller
+from dgrasp.controllers.base import Lifted
+from dgrasp.failures import Failure
+from dgrasp.gym.agent import ActionController, ObservationBuffer, checked_action, observation_keys, observe
+from dgrasp.gym.judge import GraspJudge
+from dgrasp.spec import ExperimentSpec, load_spec, with_overrides
+from dgrasp.trial.env import Env
+from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS
+from dgrasp.trial.run import TrialRun
+
+EPS = 1e-9
+BOUNDS = {  # finite bounds of each observation key (the values stay well inside them)
+    "object_x": (-5.0, 5.0),
+    "object_y": (-5.0, 5.0),
+    "object_age": (0.0, 1e4),
+    "object_valid": (0.0, 1.0),
+    "object_yaw": (-4.0, 4.0),
+    "object_yaw_valid": (0.0, 1.0),
+    "joint_pos": (-10.0, 10.0),
+    "joint_vel": (-100.0, 100.0),
+    "grasp_pose": (-5.0, 5.0),
+    "gripper_width": (0.0, 1.0),
+    "time_since_first": (0.0, 1e4),
+}
+
+
+def resolve_spec(spec, overrides) -> ExperimentSpec:
+    """A spec file (str or Path), an ExperimentSpec, or None (the schema's defaults), with `overrides` (a mapping
+    of dotted keys to values) applied and validated; ValueError (a SpecError) naming the key otherwise."""
+    assignments = [f"{key}={_yaml_value(value)}" for key, value in dict(overrides or {}).items()]
+    if isinstance(spec, ExperimentSpec):
+        return with_overrides(spec, assignments, "overrides") if assignments else spec
+    if spec is None:
+        return with_overrides(ExperimentSpec(), assignments, "overrides")
+    if isinstance(spec, str | Path):
+        return load_spec(spec, assignments)
+    raise ValueError(f"spec: expected a spec file path or an ExperimentSpec, got {type(spec).__name__}")
+
+
+def _yaml_value(value) -> str:
+    import json
+
+    if isinstance(value, tuple):
+        value = list(value)
+    return json.dumps(value)  # JSON is YAML: the value is parsed and validated like --set's
+
+
+class DynamicGraspEnv(gymnasium.Env):
+    """Grasp an object moving on its carrier; see docs/gym.md for the spaces, the reward and the seeds."""
+
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        spec=None,
+        overrides=None,
+        control_hz: float = 30.0,
+        controller: str | None = None,
+        n_observations: int = 8,
+        shaping: float = 0.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (320, 240),
+        camera: str = "oblique",
+    ):
+        self.experiment = resolve_spec(spec, overrides)
+        if controller is not None and controller in CONTROLLERS and controller != self.experiment.controller.type:
+            self.experiment = with_overrides(self.experiment, [f"controller.type={controller}"], "controller")
+        self.control_hz = _checked_rate(control_hz, self.experiment.sim.rate_hz)
+        if controller is not None and controller not in CONTROLLERS:
+            raise ValueError(f"controller: expected None or one of {', '.join(CONTROLLERS)}, got {controller!r}")
+        if int(n_observations) != n_observations or not 1 <= n_observations <= 1000:
+            raise ValueError(f"n_observations: expected an integer from 1 to 1000, got {n_observations!r}")
+        if not (math.isfinite(shaping) and shaping >= 0):
+            raise ValueError(f"shaping: expected a finite number ≥ 0, got {shaping!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        self.scripted, self.n, self.shaping = controller, int(n_observations), float(shaping)
+        self.render_mode, self.metadata = render_mode, {**self.metadata, "render_fps": self.control_hz}
+        self._camera = _frame_camera(camera, render_size) if render_mode else None
+        self.env = Env(self.experiment, visual=True if render_mode else None)
+        n_joints = len(self.env.res.q_pregrasp)
+        self.observation_space = spaces.Dict(
+            {
+                key: spaces.Box(*BOUNDS[key], shape=(size,), dtype=np.float32)
+                for key, size in observation_keys(self.n, n_joints).items()
+            }
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(5,), dtype=np.float32)
+        self.run: TrialRun | None = None
+        self.trial = -1
+
+    # -- the Gymnasium API ------------------------------------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        # seed s: trial s; no seed: a trial drawn from np_random (deterministic after a seeded reset, and
+        # different in each environment of a vector env, which gymnasium seeds s, s + 1, ...)
+        self.trial = int(seed) if seed is not None else int(self.np_random.integers(2**31))
+        self._wall0 = time.perf_counter()
+        controller = make_controller(self.experiment) if self.scripted else ActionController(self.experiment)
+        self.run = TrialRun(self.env, self.trial, controller)
+        self.buffer = ObservationBuffer(self.n)
+        self.judge = GraspJudge(self.env, self.experiment)
+        self.ticks = 0
+        while not self.run.done and self.env.t < -EPS:  # the carrier's ramp: nothing to decide yet
+            self._advance()
+        self.t0 = self.env.t
+        return self._observation(), self._info()
+
+    def step(self, action):
+        if self.run is None:
+            raise RuntimeError("step() before reset()")
+        a = checked_action(action)
+        if self.run.done:
+            raise RuntimeError("step() after the episode ended: call reset()")
+        if not self.scripted:
+            self.run.controller.set_action(a)
+        self.ticks += 1
+        t_tick = self.t0 + self.ticks / self.control_hz
+        while not self.run.done and self.env.t < t_tick - EPS:
+            self._advance()
+        reward = self._reward()
+        done = self.run.done
+        truncated = done and self.run.recorder.failure == Failure.TIMEOUT.value
+        return self._observation(), reward, done and not truncated, truncated, self._info()
+
+    def render(self):
+        if self._camera is None or self.env.world is None:
+            return None
+        return self._camera.capture(self.env.world.client)
+
+    def close(self) -> None:
+        """Close the episode's world (its physics client); the environment can be reset again."""
+        self.env.close(keep=False)
+        self.run = None
+        super().close()
+
+    # -- internals --------------------------------------------------------------------------------------------
+
+    def _advance(self) -> None:
+        run = self.run
+        run.advance()
+        self.buffer.extend(run.last_step)
+
+    def _reward(self) -> float:
+        """+1 when the object is held at lift height (the episode then ends), plus the optional shaping."""
+        run = self.run
+        reward = 0.0
+        if not run.done and not self.scripted:
+            verdict = self.judge.after_tick(run.controller.closed)
+            if verdict is not None:
+                failure, detail = verdict
+                if failure is None:
+                    run.controller.report(Lifted(self.env.t))
+                run.controller.finish(failure, detail)
+                run.conclude()
+        if run.done and run.recorder.success:
+            reward += 1.0
+        if self.shaping and self.env.world is not None:
+            reward -= self.shaping * self.judge.shaping_cost() / self.control_hz
+        return float(reward)
+
+    def _observation(self) -> dict:
+        env = self.env
+        return observe(self.buffer, env.t, env.proprioception(), env.grasp_frame())
+
+    def _info(self) -> dict:
+        """The trial index and sim time; at the end, the failure reason ('' on success) and the trial's row."""
+        info = {"trial": self.trial, "t": float(self.env.t)}
+        if self.run is not None and self.run.done:
+            row = self.run.result(time.perf_counter() - self._wall0).row()
+            info["success"] = bool(row["success"])
+            info["failure_reason"] = row["failure_reason"]
+            info["result"] = {k: v for k, v in row.items() if k not in WALL_CLOCK_COLUMNS}
+            info["wall_s"] = row["wall_s"]
+        return info
+
+
+def _checked_rate(control_hz, rate_hz: float) -> float:
+    try:
+        hz = float(control_hz)
+    except (TypeError, ValueError):
+        raise ValueError(f"control_hz: expected a number, got {control_hz!r}") from None
+    if not (math.isfinite(hz) and 0 < hz <= rate_hz):
+        raise ValueError(f"control_hz: expected 0 < control_hz ≤ sim.rate_hz ({rate_hz:g}), got {control_hz!r}")
+    return hz
+
+
+def _frame_camera(camera: str, size):
+    from dgrasp.sim.render_frames import FrameCamera, camera_pose
+
+    width, height = size
+    return FrameCamera(camera_pose(camera, width, height))

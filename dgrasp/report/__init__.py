@@ -1,0 +1,1 @@
+"""dgrasp.report.readme."""

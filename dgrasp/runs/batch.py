@@ -1,0 +1,307 @@
+"""Many trials: a batch of grid settings run into one run folder, safely.
+
+Before the folder is touched, everything that can be checked is (preflight: the output folder, the t_pose tables
+and cache, the scheduler; the journal's finished trials). Then the folder is locked (one run at a time), spec.yaml
+and run.json are written, and every finished trial is appended at once to DIR/trials.jsonl (dgrasp.runs.journal), so an
+interrupted run loses nothing and `--resume` skips what is done. trials.csv, summary.csv and examples.csv are
+rewritten atomically as the run goes and at the end. run.json ends `ok`, `interrupted` (SIGINT, SIGTERM) or
+`failed` (an internal error, or every trial errored).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shlex
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from dgrasp import jobs as runner
+from dgrasp.errors import note
+from dgrasp.failures import Failure
+from dgrasp.files import atomic_write_csv
+from dgrasp.runs import journal, preflight
+from dgrasp.runs.folders import RunFolder, locked_run
+from dgrasp.runs.lock import check_free
+from dgrasp.runs.tables import examples_frame, summary_frame, summary_text, trials_frame, wilson_interval
+from dgrasp.spec import ExperimentSpec, SpecError, sections_json, with_overrides
+from dgrasp.spec.grid import GridPoint, grid_points, spec_hash
+
+__all__ = [
+    "EvalResult",
+    "GridPoint",
+    "check_feasible",
+    "examples_frame",
+    "grid_points",
+    "run_batch",
+    "run_to_folder",
+    "summary_frame",
+    "summary_text",
+    "trials_frame",
+    "wilson_interval",
+]
+
+REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
+EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
+JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
+ERRORED = frozenset(f.value for f in JOB_FAILURES.values())  # reasons that mean dgrasp failed, not the grasp
+
+
+def check_feasible(points: Sequence[GridPoint], workers: int | None = None, source: str = "spec") -> None:
+    """Before any trial runs: each point's path must come within the arm's reach. Raises SpecError."""
+    distinct = {}
+    for point in points:
+        distinct.setdefault(sections_json(point.spec, "reach"), point)
+    jobs = [runner.Job(str(i), _reach_job, (p.spec.model_dump_json(),)) for i, p in enumerate(distinct.values())]
+    for result, point in zip(runner.run_jobs(jobs, workers=workers), distinct.values(), strict=True):
+        if not result.ok:
+            raise RuntimeError(f"reach check failed: {result.error}\n{result.detail}")
+        reachable, detail = result.value
+        if not reachable:
+            where = point.label() if point.values else ""
+            raise SpecError(source if not where else f"--grid {where}", "path", detail)
+
+
+def _reach_job(spec_json: str) -> tuple[bool, str]:
+    from dgrasp.sim.reach import path_reach
+
+    return path_reach(ExperimentSpec.model_validate_json(spec_json))
+
+
+def _trial_job(spec_json: str, trial: int) -> dict:
+    from dgrasp.trial.run import run_trial
+
+    result = run_trial(ExperimentSpec.model_validate_json(spec_json), trial, example=trial == EXAMPLE_TRIAL)
+    return {"row": result.row(), "example": result.example}
+
+
+def _failed_row(point: GridPoint, trial: int, reason: Failure, detail: str) -> dict:
+    """The trials.csv row of a trial whose job failed (dgrasp's failure, not the grasp's)."""
+    from dgrasp.trial.recorder import failed_result
+
+    return failed_result(point.spec, trial, reason, detail).row()
+
+
+def convergence_warnings(points: Sequence[GridPoint]) -> list[str]:
+    """One line per distinct setting whose predictor can never converge (printed before any trial runs)."""
+    from dgrasp.predict.configure import convergence_warning
+
+    return list(dict.fromkeys(w for p in points if (w := convergence_warning(p.spec))))
+
+
+def run_batch(
+    points: Sequence[GridPoint],
+    trials: int,
+    journal: journal.Journal | None = None,
+    done: set | None = None,
+    workers: int | None = None,
+    backend: str = "local",
+    scheduler: str | None = None,
+    progress=None,
+    on_record=None,
+    timeout: float | None = None,
+) -> list[dict]:
+    """Run every (point, trial) not in `done` ("config:trial" keys); journal and return the new records. The
+    t_pose tables are loaded (or built) first."""
+    preflight.prepare_tables(points, workers)
+    done = done or set()
+    jobs, where = [], {}
+    for point in points:
+        spec_json = point.spec.model_dump_json()
+        for trial in range(trials):
+            key = f"{point.config_hash}:{trial}"
+            if key not in done:
+                jobs.append(runner.Job(key, _trial_job, (spec_json, trial)))
+                where[key] = (point, trial)
+    timeout = timeout or max(60.0, 5 * max(p.spec.sim.max_sim_s for p in points))
+    records = []
+    for result in runner.iter_jobs(jobs, workers, progress, timeout, backend, scheduler):
+        point, trial = where[result.key]
+        record = _record(point, trial, result)
+        if journal is not None:
+            journal.append(record)
+        records.append(record)
+        if on_record is not None:
+            on_record(record)
+    return records
+
+
+def _record(point: GridPoint, trial: int, result: runner.JobResult) -> dict:
+    if result.ok:
+        row, example = result.value["row"], result.value["example"]
+    else:
+        reason = JOB_FAILURES.get(result.kind, Failure.ERROR)
+        row, example = _failed_row(point, trial, reason, result.error), None
+    record = {"config": point.config_hash, "trial": trial, "grid": point.values, "row": row}
+    if example:
+        record["example"] = example
+    return record
+
+
+# -- a batch into a run folder ----------------------------------------------------------------------------------
+
+
+@dataclass
+class EvalResult:
+    """What `evaluate` did: the tables, and whether it was interrupted or every trial it ran errored."""
+
+    trials: pd.DataFrame
+    summary: pd.DataFrame
+    interrupted: bool = False
+    resume_command: str = ""
+    wall_s: float = 0.0
+    ran: int = 0  # trials run by this invocation
+    errored: int = 0  # of which dgrasp failed (crash, wall_timeout, error)
+    first_error: str = ""
+
+    @property
+    def all_errored(self) -> bool:
+        return self.ran > 0 and self.errored == self.ran
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """How a batch runs: trials per setting, where, and what to do with a folder's finished trials."""
+
+    trials: int
+    workers: int | None = None
+    backend: str = "local"
+    scheduler: str | None = None
+    resume: bool = False
+    force: bool = False
+    argv: tuple[str, ...] = ()
+
+
+def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions, source: str = "spec"):
+    """Every check that writes nothing: output folder (and its lock), scheduler, cameras, table files and cache,
+    and what the folder's journal allows (refusals raise). Returns what a run would keep: a journal.Prepared."""
+    preflight.check_out_dir(out_dir, "evaluate", opts.force)
+    check_free(out_dir)
+    preflight.check_scheduler(opts.backend, opts.scheduler)
+    for point in points:
+        preflight.check_camera(point.spec, source if not point.values else f"--grid {point.label()}")
+    preflight.check_tables(points)
+    configs = {p.config_hash for p in points}
+    return journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force, write=False)
+
+
+def run_to_folder(
+    spec: ExperimentSpec,
+    points: Sequence[GridPoint],
+    out_dir: Path,
+    trials: int,
+    workers: int | None = None,
+    backend: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
+    argv: Sequence[str] = (),
+    force: bool = False,
+) -> EvalResult:
+    """The `evaluate` command: check, then run the batch into DIR (trials.jsonl, trials.csv, summary.csv,
+    examples.csv, spec.yaml, run.json). Raises InputError/SpecError (nothing written) for bad input."""
+    out_dir = Path(out_dir)
+    opts = BatchOptions(trials, workers, backend, scheduler, resume, force, tuple(argv))
+    check_inputs(points, out_dir, opts)
+    preflight.prepare_tables(points, workers)
+    with locked_run(out_dir, argv), runner.sigterm_as_interrupt():
+        prepared = journal.prepare(out_dir, {p.config_hash for p in points}, trials, resume, force)
+        for text in prepared.notes:
+            note(text)
+        return _run_locked(spec, points, out_dir, opts, prepared.records)
+
+
+@dataclass
+class _Tables:
+    """The records of a run and the CSVs written from them (at most every REFRESH_S while running)."""
+
+    points: Sequence[GridPoint]
+    out_dir: Path
+    records: list[dict]
+    new: list[dict] = field(default_factory=list)
+    _last: float = 0.0
+
+    def add(self, record: dict) -> None:
+        self.records.append(record)
+        self.new.append(record)
+        self.refresh()
+
+    def refresh(self, force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame] | None:
+        now = time.perf_counter()
+        if not force and now - self._last < REFRESH_S:
+            return None
+        self._last = now
+        frame = trials_frame(self.records, self.points)
+        summary = summary_frame(frame, self.points)
+        atomic_write_csv(self.out_dir / "trials.csv", frame)
+        atomic_write_csv(self.out_dir / "summary.csv", summary)
+        atomic_write_csv(self.out_dir / "examples.csv", examples_frame(self.records, self.points))
+        return frame, summary
+
+
+def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[dict]) -> EvalResult:
+    start = time.perf_counter()
+    resolved = with_overrides(spec, [f"evaluate.trials={opts.trials}"], source="--trials")
+    run = RunFolder(out_dir, "evaluate", resolved, argv=list(opts.argv)).start()
+    grid = [p.values for p in points] if points[0].values else []
+    run.info.update(trials=opts.trials, points=len(points), grid=grid, spec_hash=spec_hash(resolved))
+    run.info.update(settings=[p.config_hash for p in points], resumed=len(previous))
+    tables = _Tables(points, out_dir, list(previous))
+    tables.refresh(force=True)
+    done = {f"{r['config']}:{r['trial']}" for r in previous}
+    interrupted = False
+    with _pybullet_log(out_dir), journal.Journal(out_dir / journal.NAME) as writer:
+        try:
+            with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
+                run_batch(
+                    points,
+                    opts.trials,
+                    writer,
+                    done,
+                    opts.workers,
+                    opts.backend,
+                    opts.scheduler,
+                    progress=progress,
+                    on_record=tables.add,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+    # The journal is the truth: a signal between a journal append and its table update must not drop a trial.
+    tables.records = list(journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records)
+    frame, summary = tables.refresh(force=True)
+    result = _result(frame, summary, tables.new, interrupted, opts)
+    result.wall_s = time.perf_counter() - start
+    if interrupted:
+        run.finish("interrupted", finished=len(frame))
+    elif result.all_errored:
+        run.finish("failed", finished=len(frame), error=f"every trial errored; the first: {result.first_error}")
+    else:
+        run.finish("ok", finished=len(frame))
+    return result
+
+
+def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptions) -> EvalResult:
+    errored = [r["row"] for r in new if r["row"]["failure_reason"] in ERRORED]
+    first = f"{errored[0]['failure_reason']}: {errored[0].get('detail', '')}" if errored else ""
+    argv = [a for a in opts.argv if a != "--force"]
+    if argv and Path(argv[0]).name == "__main__.py":  # `python -m dgrasp`
+        argv = ["python", "-m", "dgrasp", *argv[1:]]
+    command = " ".join(shlex.quote(a) for a in argv)
+    if interrupted and "--resume" not in argv:
+        command += " --resume"
+    return EvalResult(frame, summary, interrupted, command, 0.0, len(new), len(errored), first)
+
+
+@contextlib.contextmanager
+def _pybullet_log(out_dir: Path):
+    """PyBullet's console output goes to DIR/pybullet.log unless DGRASP_PYBULLET_LOG names another file."""
+    user_log = os.environ.get("DGRASP_PYBULLET_LOG")
+    os.environ["DGRASP_PYBULLET_LOG"] = user_log or str(out_dir / "pybullet.log")
+    try:
+        yield
+    finally:
+        if user_log is None:
+            os.environ.pop("DGRASP_PYBULLET_LOG", None)
