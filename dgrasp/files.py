@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from dgrasp.errors import InputError
+
 
 def file_mode() -> int:
     """The mode a new file gets from open(): 0o666 less the umask (group/other-readable under the usual 022)."""
@@ -47,3 +49,15 @@ def atomic_write_json(path: str | Path, data: object) -> None:
 def atomic_write_csv(path: str | Path, frame: pd.DataFrame) -> None:
     """Write a DataFrame as CSV (no index, '\\n' line endings, floats at full precision)."""
     atomic_write_text(path, frame.to_csv(index=False, lineterminator="\n"))
+
+
+def writable_parent(path: Path, option: str) -> Path:
+    """The nearest existing folder at or above `path`; raises InputError if it is not a writable folder."""
+    for parent in (path, *path.parents):
+        if parent.exists():
+            break
+    if not parent.is_dir():
+        raise InputError(f"{option} {path}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: {parent} is not writable")
+    return parent

@@ -21,6 +21,7 @@ from dgrasp.render import pictures
 from dgrasp.report import plots
 from dgrasp.report import readme as report
 from dgrasp.runs import batch as evaluate
+from dgrasp.runs.measurements import sweep_to_folder
 from dgrasp.spec import load_spec
 from dgrasp.tpose import sweep
 
@@ -191,15 +192,17 @@ PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 60  # the t_pose plane's lookup agai
 
 def run_plane_check(where: Where) -> None:
     """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
+    from dgrasp.files import atomic_write_csv
     from dgrasp.runs.folders import RunFolder
+    from dgrasp.tpose import cache
     from dgrasp.tpose import plane as tpose_plane
 
     spec = load_spec(EXPERIMENTS / PLANE_SPEC)
     out = where.results / "tpose-plane"
     run = RunFolder(out, "tpose-plane", spec).start()
-    plane = tpose_plane.tpose_plane(spec, workers=where.workers)
+    plane = cache.plane(spec, workers=where.workers)
     frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=where.workers)
-    tpose_plane.write_check(frame, out)
+    atomic_write_csv(out / "lookup.csv", frame)
     run.finish("ok", samples=len(frame))
     print(f"\ntpose-plane: {tpose_plane.lookup_summary(frame)}", flush=True)
 
@@ -207,7 +210,7 @@ def run_plane_check(where: Where) -> None:
 def run_sweep(out: str, sets: tuple[str, ...], where: Where) -> None:
     spec = load_spec(EXPERIMENTS / "tpose.yaml", sets)
     ys = sweep.y_values(81, 0.4, -0.4, spec)
-    frame = sweep.run_to_folder(spec, ys, where.results / out, workers=where.workers)
+    frame = sweep_to_folder(spec, ys, where.results / out, workers=where.workers)
     print(f"\n{out}: {sweep.summary_text(frame)}", flush=True)
 
 

@@ -130,12 +130,12 @@ def build_tables() -> None:
     """Build the t_pose tables of TABLE_SPECS into tests/fixtures/tables/ (as the auto cache names them)."""
     import os
 
-    from dgrasp.tpose.sweep import tpose_table
+    from dgrasp.tpose.cache import line_table
 
     target = ROOT / "tests" / "fixtures" / "tables"
     os.environ["DGRASP_CACHE"] = str(target.parent / "cache-build")
     for file, sets in TABLE_SPECS:
-        tpose_table(load_spec(ROOT / "experiments" / file, sets), workers=2)
+        line_table(load_spec(ROOT / "experiments" / file, sets), workers=2)
     built = target.parent / "cache-build" / "tpose"
     target.mkdir(exist_ok=True)
     for path in built.iterdir():

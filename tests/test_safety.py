@@ -16,12 +16,12 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
+from dgrasp import files
 from dgrasp.cli.app import app
 from dgrasp.failures import Failure
 from dgrasp.runs import batch as evaluate
-from dgrasp.runs import folders as results
 from dgrasp.spec import load_spec
-from dgrasp.tpose import sweep
+from dgrasp.tpose import cache, sweep
 from dgrasp.trial.run import WALL_CLOCK_COLUMNS
 from tests.conftest import EXPERIMENTS
 
@@ -233,22 +233,24 @@ def test_a_bad_tpose_table_is_refused_before_the_folder_is_touched(copy, tmp_pat
 
 def test_a_corrupt_cached_table_is_reported_and_built_again(finished, tmp_path, monkeypatch):
     monkeypatch.setenv("DGRASP_CACHE", os.environ["DGRASP_CACHE"])  # --cache sets it for the process: restore it
-    good = sweep.cached_path(load_spec(SMOKE))
-    cache = tmp_path / "cache"
-    corrupt = cache / "tpose" / good.name
+    good = cache.cached_path(load_spec(SMOKE))
+    cache_root = tmp_path / "cache"
+    corrupt = cache_root / "tpose" / good.name
     corrupt.parent.mkdir(parents=True)
     corrupt.write_text("y,reachable,t_pose_actual\n0.1,True,oops\n")
     shutil.copy(good.with_suffix(".json"), corrupt.with_suffix(".json"))
     frame = pd.read_csv(good)
     monkeypatch.setattr(sweep, "run_sweep", lambda *args, **kwargs: frame)  # the rebuild, without 141 IK moves
-    result = invoke("evaluate", SMOKE, "--trials", "1", "--workers", "1", "--out", tmp_path / "run", "--cache", cache)
+    result = invoke(
+        "evaluate", SMOKE, "--trials", "1", "--workers", "1", "--out", tmp_path / "run", "--cache", cache_root
+    )
     assert result.exit_code == 0, result.output
     assert f"{corrupt}: a corrupt cached t_pose table" in result.stderr and "building it again" in result.stderr
     pd.testing.assert_frame_equal(pd.read_csv(corrupt), frame)
 
 
 def test_a_relative_tpose_table_resolves_against_the_spec_folder(finished, tmp_path, monkeypatch):
-    good = sweep.cached_path(load_spec(SMOKE))
+    good = cache.cached_path(load_spec(SMOKE))
     specs = tmp_path / "specs"
     (specs / "tables").mkdir(parents=True)
     shutil.copy(good, specs / "tables" / "tpose.csv")
@@ -338,8 +340,8 @@ def test_a_camera_looking_at_its_own_eye_is_refused():
 
 
 def test_files_are_group_and_other_readable(finished):
-    mode = results.file_mode()
-    table = sweep.cached_path(load_spec(SMOKE))
+    mode = files.file_mode()
+    table = cache.cached_path(load_spec(SMOKE))
     for path in [*finished.iterdir(), table, table.with_suffix(".json")]:
         assert oct(path.stat().st_mode & 0o777) == oct(mode), path
 

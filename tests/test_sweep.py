@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from dgrasp.cli.app import app
 from dgrasp.spec import SpecError, load_spec, with_overrides
-from dgrasp.tpose import sweep
+from dgrasp.tpose import cache, sweep
 from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
@@ -87,12 +87,12 @@ def test_a_range_off_the_table_is_refused(tmp_path):
 def test_a_table_given_by_path_is_checked_against_the_spec(swept):
     out, _ = swept
     spec = with_overrides(load_spec(TPOSE), [f"planner.tpose_table={out / 'tpose.csv'}"])
-    table = sweep.tpose_table(spec)
+    table = cache.line_table(spec)
     assert table(0.1) == pytest.approx(np.interp(0.1, [0.0, 0.2], table([0.0, 0.2])))
     assert np.isnan(table(0.45))  # outside the measured range: unreachable, never extrapolated
     other = with_overrides(spec, ["arm.hover=0.3"])
     with pytest.raises(SpecError, match=r"built for another setting.*hover"):
-        sweep.tpose_table(other)
+        cache.line_table(other)
     fetch = with_overrides(spec, ["robot=fetch"])
     with pytest.raises(SpecError, match="robot"):
-        sweep.tpose_table(fetch)
+        cache.line_table(fetch)

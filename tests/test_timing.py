@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from dgrasp.planning.trapezoid import TPoseTable, Trapezoid, gripper_close_time
+from dgrasp.planning.trapezoid import Trapezoid, gripper_close_time
+from dgrasp.tpose.lookup import TPoseTable
 
 V = np.array([2.0, 1.0, 3.0])
 A = np.array([10.0, 5.0, 20.0])

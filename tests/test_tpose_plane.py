@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.planning.trapezoid import TPosePlane, TPoseTable
 from dgrasp.spec import ExperimentSpec, with_overrides
+from dgrasp.tpose.lookup import TPosePlane, TPoseTable
 
 
 def plane_of(fn, nx=4, ny=5, nk=6):
@@ -56,13 +56,14 @@ def test_which_table_the_planner_reads():
 def test_a_small_plane_matches_executed_moves_and_is_cached():
     """A plane over a 0.4 m × 0.4 m patch of table: the planned times it holds match executed moves within
     0.01 s at its own grid points, its lookup between them within 0.2 s, and a second call reads the cache."""
+    from dgrasp.tpose import cache
     from dgrasp.tpose import plane as tpose_plane
 
     sets = ["arm.hover=0.25", "scene.table_x=[0.4, 0.8]", "scene.table_y=[-0.2, 0.2]", "path.start_y=0.15"]
     spec = with_overrides(ExperimentSpec(), [*sets, "path.ramp=0", "planner.tpose_grid=plane"])
-    plane = tpose_plane.tpose_plane(spec)
+    plane = cache.plane(spec)
     assert plane.t.shape == (5, 5, tpose_plane.PLANE_YAWS) and plane.reachable > 0.8
-    assert np.array_equal(tpose_plane.tpose_plane(spec).t, plane.t, equal_nan=True)
+    assert np.array_equal(cache.plane(spec).t, plane.t, equal_nan=True)
     check = tpose_plane.lookup_check(spec, plane, 6, seed=1)
     assert check["offset"].abs().max() < 0.01  # planned moves take their planned time
     assert check["lookup_error"].abs().max() < 0.2

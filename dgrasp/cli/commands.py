@@ -12,9 +12,11 @@ from pathlib import Path
 import typer
 
 from dgrasp.errors import InputError
+from dgrasp.files import writable_parent
 from dgrasp.runs import preflight
 from dgrasp.runs.folders import default_out_dir, locked_run
 from dgrasp.spec import ExperimentSpec, load_spec
+from dgrasp.tpose import cache as tables
 
 
 def load(spec_path: Path, overrides: Sequence[str] | None) -> ExperimentSpec:
@@ -29,6 +31,7 @@ def run_dir(out: str | None, spec: ExperimentSpec, command: str) -> Path:
 
 
 def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out, workers, sets) -> int:
+    from dgrasp.runs.measurements import sweep_to_folder
     from dgrasp.tpose import sweep
 
     s = load(spec_path, sets)
@@ -38,7 +41,7 @@ def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out,
         raise InputError(f"{spec_path}: {exc}") from None
     out_dir = run_dir(out, s, "sweep-tpose")
     with locked_run(out_dir, sys.argv):
-        frame = sweep.run_to_folder(s, ys, out_dir, workers=workers)
+        frame = sweep_to_folder(s, ys, out_dir, workers=workers)
     typer.echo(sweep.summary_text(frame))
     return 0
 
@@ -126,7 +129,7 @@ def validate(spec_path: Path, sets: Sequence[str] | None, cache: Path | None = N
     preflight.use_cache(cache)
     preflight.check_camera(s, source)
     point = engine.GridPoint(s)
-    preflight.check_tables([point])
+    tables.check_tables([s])
     engine.check_feasible([point], workers=1, source=source)
     typer.echo(text.describe(s, spec_path, text.table_text(s)))
     return 0
@@ -165,12 +168,13 @@ def plot(run_dirs: Sequence[Path], out: str | None) -> int:
 
 
 def trace(spec_path: Path, duration: float, out: str | None, sets) -> int:
+    from dgrasp.runs.measurements import trace_to_folder
     from dgrasp.trial import trace as engine
 
     s = load(spec_path, sets)
     out_dir = run_dir(out, s, "trace")
     with locked_run(out_dir, sys.argv):
-        frame = engine.run_to_folder(s, duration, out_dir)
+        frame = trace_to_folder(s, duration, out_dir)
     typer.echo(engine.summary_text(frame))
     return 0
 
@@ -190,7 +194,6 @@ class RenderArgs:
 def render(a: RenderArgs) -> int:
     """`dgrasp render`: one trial as a GIF or MP4 (the t_pose table is made first, with its own progress bar)."""
     from dgrasp import render as engine
-    from dgrasp.runs.batch import GridPoint
 
     width, height = parse_size(a.size)
     s = load(a.spec, a.sets)
@@ -201,11 +204,11 @@ def render(a: RenderArgs) -> int:
         engine.check_output(path)
     except ValueError as exc:
         raise InputError(f"--out {path}: {exc}") from None
-    preflight.writable_parent(path.parent, "--out")
+    writable_parent(path.parent, "--out")
     preflight.use_cache(a.cache)
     preflight.check_camera(s, str(a.spec))
-    preflight.check_tables([GridPoint(s)])
-    preflight.prepare_tables([GridPoint(s)])
+    tables.check_tables([s])
+    tables.prepare_tables([s])
     info = engine.render_trial(s, a.trial, path, fps=a.fps, width=width, height=height, camera=a.camera)
     typer.echo(engine.summary_text(info))
     return 0

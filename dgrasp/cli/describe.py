@@ -77,7 +77,7 @@ def describe(spec: ExperimentSpec, source: str | Path, table: str) -> str:
 
 def table_text(spec: ExperimentSpec) -> str:
     """Where the t_pose table of `spec` comes from, and whether it still has to be built."""
-    from dgrasp.tpose.sweep import cached_path
+    from dgrasp.tpose.cache import cached_path
 
     if spec.planner.tpose_table != "auto":
         return f"{spec.planner.tpose_table} (checked)"
@@ -114,14 +114,14 @@ def duration(seconds: float) -> str:
 
 def dry_run_text(points: Sequence, trials: int, out_dir: Path, workers: int, kept: int, notes: Sequence[str]) -> str:
     """What `evaluate --dry-run` prints: every setting, the trial count, the folder and an estimated wall time."""
-    from dgrasp.runs.preflight import check_tables, table_specs
+    from dgrasp.tpose.cache import check_tables, distinct_tables
 
     total = len(points) * trials
-    to_build = len(check_tables(points))
+    to_build = len(check_tables([p.spec for p in points]))
     lines = [f"{len(points)} setting{'s' * (len(points) != 1)} × {trials} trials = {total} trials"]
     lines += [f"  {i}: {p.label()}  [{p.config_hash}]" for i, p in enumerate(points)]
     lines.append(f"output folder: {out_dir}" + (f" (resuming: {kept} of {total} trials are done)" if kept else ""))
-    lines += [f"t_pose table: {table_text(spec)}" for spec in table_specs(points)]
+    lines += [f"t_pose table: {table_text(spec)}" for spec in distinct_tables([p.spec for p in points])]
     wall = estimate_wall_s(points, trials, kept, workers, to_build)
     lines.append(f"estimated wall time: ~{duration(wall)} on {workers} workers (a rough model; the machine decides)")
     lines += [f"note: {n}" for n in notes]

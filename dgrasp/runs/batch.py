@@ -30,6 +30,7 @@ from dgrasp.runs.lock import check_free
 from dgrasp.runs.tables import examples_frame, summary_frame, summary_text, trials_frame, wilson_interval
 from dgrasp.spec import ExperimentSpec, SpecError, sections_json, with_overrides
 from dgrasp.spec.grid import GridPoint, grid_points, spec_hash
+from dgrasp.tpose import cache
 
 __all__ = [
     "EvalResult",
@@ -107,7 +108,7 @@ def run_batch(
 ) -> list[dict]:
     """Run every (point, trial) not in `done` ("config:trial" keys); journal and return the new records. The
     t_pose tables are loaded (or built) first."""
-    preflight.prepare_tables(points, workers)
+    cache.prepare_tables([p.spec for p in points], workers)
     done = done or set()
     jobs, where = [], {}
     for point in points:
@@ -184,7 +185,7 @@ def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions,
     preflight.check_scheduler(opts.backend, opts.scheduler)
     for point in points:
         preflight.check_camera(point.spec, source if not point.values else f"--grid {point.label()}")
-    preflight.check_tables(points)
+    cache.check_tables([p.spec for p in points])
     configs = {p.config_hash for p in points}
     return journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force, write=False)
 
@@ -206,7 +207,7 @@ def run_to_folder(
     out_dir = Path(out_dir)
     opts = BatchOptions(trials, workers, backend, scheduler, resume, force, tuple(argv))
     check_inputs(points, out_dir, opts)
-    preflight.prepare_tables(points, workers)
+    cache.prepare_tables([p.spec for p in points], workers)
     with locked_run(out_dir, argv), runner.sigterm_as_interrupt():
         prepared = journal.prepare(out_dir, {p.config_hash for p in points}, trials, resume, force)
         for text in prepared.notes:

@@ -8,12 +8,12 @@ import importlib.util
 import json
 import os
 import socket
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from dgrasp.errors import InputError
+from dgrasp.files import writable_parent
 from dgrasp.spec import ExperimentSpec, SpecError
 
 # Files a run folder may hold; each must be a file (or absent), or the run would fail at its first write.
@@ -41,18 +41,6 @@ def out_path(text: str | None, option: str = "--out") -> Path | None:
     if not text.strip():
         raise InputError(f"{option} {text!r}: an empty path; name a folder (use . for the current one)")
     return Path(text)
-
-
-def writable_parent(path: Path, option: str) -> Path:
-    """The nearest existing folder at or above `path`; raises InputError if it is not a writable folder."""
-    for parent in (path, *path.parents):
-        if parent.exists():
-            break
-    if not parent.is_dir():
-        raise InputError(f"{option} {path}: {parent} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {path}: {parent} is not writable")
-    return parent
 
 
 def check_out_dir(path: Path, command: str | None = None, force: bool = False, option: str = "--out") -> None:
@@ -83,7 +71,7 @@ def _run_command(path: Path) -> str | None:
 def use_cache(cli_value: Path | None) -> Path:
     """The t_pose cache folder: --cache (exported as DGRASP_CACHE for the workers), $DGRASP_CACHE, or
     ~/.cache/dgrasp. Raises InputError when it exists and is not a folder."""
-    from dgrasp.tpose.sweep import cache_dir
+    from dgrasp.tpose.cache import cache_dir
 
     if cli_value is not None:
         os.environ["DGRASP_CACHE"] = str(Path(cli_value).expanduser().absolute())
@@ -133,49 +121,3 @@ def check_camera(spec: ExperimentSpec, source: str) -> None:
         raise SpecError(
             source, "observer.eye", f"{pose.eye} looks straight along the camera's up axis {pose.up}; move it sideways"
         )
-
-
-def table_specs(points: Sequence) -> list[ExperimentSpec]:
-    """One spec per distinct t_pose table of a batch's points."""
-    from dgrasp.tpose.sweep import table_key
-
-    distinct: dict[str, ExperimentSpec] = {}
-    for point in points:
-        spec = point.spec if hasattr(point, "spec") else point
-        distinct.setdefault(repr(sorted(table_key(spec).items())) + spec.planner.tpose_table, spec)
-    return list(distinct.values())
-
-
-def check_tables(points: Sequence) -> list[Path]:
-    """Check every table file a batch names (SpecError) and that the cache can take the tables still to build;
-    returns the cache files to build."""
-    from dgrasp.tpose.sweep import cached_path, load_table, table_key
-
-    missing = []
-    for spec in table_specs(points):
-        if spec.planner.tpose_table != "auto":
-            load_table(Path(spec.planner.tpose_table), table_key(spec))
-        elif not cached_path(spec).is_file():
-            missing.append(cached_path(spec))
-    if missing:
-        writable_parent(missing[0].parent, "cache")
-    return missing
-
-
-def prepare_tables(points: Sequence, workers: int | None = None) -> None:
-    """Load (or build into the cache) every t_pose table of a batch, before its run folder exists: the line table,
-    or the t_pose plane of a belt at any pose (dgrasp.tpose.plane)."""
-    from dgrasp.jobs import rich_progress
-    from dgrasp.tpose.plane import plane_key, tpose_plane, uses_plane
-    from dgrasp.tpose.sweep import cached_path, tpose_table
-
-    specs = [p.spec if hasattr(p, "spec") else p for p in points]
-    planes = {repr(sorted(plane_key(s).items())): s for s in specs if uses_plane(s)}
-    for spec in planes.values():
-        tpose_plane(spec, workers=workers)
-    for spec in table_specs([s for s in specs if not uses_plane(s)]):
-        if spec.planner.tpose_table == "auto" and not cached_path(spec).is_file():
-            with rich_progress(f"t_pose table for {spec.robot} (cached)", 0) as bar:
-                tpose_table(spec, workers=workers, progress=bar)
-        else:
-            tpose_table(spec, workers=workers)

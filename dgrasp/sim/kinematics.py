@@ -15,7 +15,6 @@ from dgrasp.planning.compute import Budget, ComputeLedger, ComputeModel
 from dgrasp.planning.interception import Reach
 from dgrasp.planning.otg import Limits
 from dgrasp.planning.plans import PREGRASP_YAW, IKResult, MovePlan, grasp_height, grasp_solves
-from dgrasp.planning.trapezoid import TPosePlane, TPoseTable
 from dgrasp.sim import moves
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.ik import ChargedIK
@@ -101,7 +100,7 @@ class Kinematics:
     def __init__(
         self,
         res: ArmResources,
-        table: TPoseTable | TPosePlane,
+        table,  # the t_pose lookup (dgrasp.tpose.lookup): table(y) and table.at(points, yaws) (s)
         ledger: ComputeLedger,
         joint_positions: Callable[[], np.ndarray],
     ):

@@ -13,15 +13,15 @@ Fig. 5 compares MoveIt's estimate with the actual time)."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from dgrasp.files import atomic_write_csv, atomic_write_json
-from dgrasp.planning.trapezoid import TPosePlane
-from dgrasp.spec import ExperimentSpec, SpecError
+from dgrasp.jobs import Job, run_jobs
+from dgrasp.spec import ExperimentSpec
 from dgrasp.spec.path_section import ROBOT_BASE_XY
+from dgrasp.tpose.lookup import TPosePlane
+from dgrasp.tpose.sweep import table_key
 
 PLANE_FORMAT = 1  # bump when the plane's method changes, so cached planes are rebuilt
 PLANE_YAWS = 6  # grasp yaws over [0, π): 30° apart
@@ -32,8 +32,6 @@ PLANE_REACH = {"panda": (0.2, 0.85), "fetch": (0.2, 1.15)}
 
 def plane_key(spec: ExperimentSpec) -> dict:
     """Everything that changes a t_pose plane."""
-    from dgrasp.tpose.sweep import table_key
-
     key = {k: v for k, v in table_key(spec).items() if k not in ("format", "yaw")}
     return {
         "plane_format": PLANE_FORMAT,
@@ -69,15 +67,12 @@ def _axis(lo: float, hi: float, step: float) -> np.ndarray:
 
 def build_plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPosePlane:
     """Plan every grid point at every yaw (one job per (x, y)), in worker processes."""
-    from dgrasp import jobs as runner
-
     xs, ys, yaws, near = grid(spec)
-    jobs = [
-        runner.Job(f"{i}:{j}", _plane_job, (spec.model_dump_json(), float(xs[i]), float(ys[j]), tuple(yaws)))
-        for i, j in near
+    points = [
+        Job(f"{i}:{j}", _plane_job, (spec.model_dump_json(), float(xs[i]), float(ys[j]), tuple(yaws))) for i, j in near
     ]
     t = np.full((len(xs), len(ys), len(yaws)), np.nan)
-    results = runner.run_jobs(jobs, workers=workers, progress=progress, label="plane")
+    results = run_jobs(points, workers=workers, progress=progress, label="plane")
     for (i, j), result in zip(near, results, strict=True):
         if not result.ok:
             raise RuntimeError(f"t_pose plane point failed: {result.error}\n{result.detail}")
@@ -104,22 +99,6 @@ def from_frame(frame: pd.DataFrame, key: dict) -> TPosePlane:
     return TPosePlane(xs, ys, yaws, t, key)
 
 
-def tpose_plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPosePlane:
-    """The planner's t_pose plane for `spec`: a cached one, or built and cached (cache_dir()/tpose/plane-*.csv)."""
-    from dgrasp.tpose.sweep import _key_hash, cache_dir
-
-    if spec.planner.tpose_table != "auto":
-        raise SpecError("spec", "planner.tpose_table", "a t_pose file is a line table; a plane is always built (auto)")
-    key = plane_key(spec)
-    path = cache_dir() / "tpose" / f"plane-{_key_hash(key)}.csv"
-    if path.is_file():
-        return from_frame(pd.read_csv(path), key)
-    plane = build_plane(spec, workers, progress)
-    atomic_write_csv(path, to_frame(plane))
-    atomic_write_json(path.with_suffix(".json"), key)
-    return plane
-
-
 def uses_plane(spec: ExperimentSpec) -> bool:
     """Whether the planner reads the plane: planner.tpose_grid plane, or auto for a belt turned or posed."""
     grid_kind = spec.planner.tpose_grid
@@ -134,8 +113,6 @@ def uses_plane(spec: ExperimentSpec) -> bool:
 def lookup_check(spec: ExperimentSpec, plane: TPosePlane, samples: int, seed: int = 0, workers=1) -> pd.DataFrame:
     """Run `samples` grasp moves at random (x, y, yaw) where the plane says reachable, and compare the plane's
     lookup with the plan and with the measured time (one row per sample; offsets in s)."""
-    from dgrasp import jobs as runner
-
     rng = np.random.default_rng(seed)
     rows, tries = [], 0
     while len(rows) < samples and tries < 50 * samples:
@@ -145,8 +122,8 @@ def lookup_check(spec: ExperimentSpec, plane: TPosePlane, samples: int, seed: in
         looked = float(plane.at(np.array([[x, y]]), np.array([yaw]))[0])
         if np.isfinite(looked):
             rows.append((x, y, yaw, looked))
-    jobs = [runner.Job(str(i), _measure_job, (spec.model_dump_json(), i, *row[:3])) for i, row in enumerate(rows)]
-    measured = [r.value for r in runner.run_jobs(jobs, workers=workers, label="lookup")]
+    points = [Job(str(i), _measure_job, (spec.model_dump_json(), i, *row[:3])) for i, row in enumerate(rows)]
+    measured = [r.value for r in run_jobs(points, workers=workers, label="lookup")]
     frame = pd.DataFrame(rows, columns=["x", "y", "yaw", "t_pose_lookup"])
     frame["t_pose_estimate"] = [m["t_pose_estimate"] for m in measured]
     frame["t_pose_actual"] = [m["t_pose_actual"] for m in measured]
@@ -170,7 +147,3 @@ def lookup_summary(frame: pd.DataFrame) -> str:
         f"bias {ok['lookup_error'].mean() * 1000:+.0f} ms; execution offset max "
         f"{ok['offset'].abs().max() * 1000:.1f} ms ({len(frame) - len(ok)} unreachable in fact)"
     )
-
-
-def write_check(frame: pd.DataFrame, out: Path) -> None:
-    atomic_write_csv(Path(out) / "lookup.csv", frame)

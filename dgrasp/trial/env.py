@@ -45,11 +45,10 @@ def world_rng(spec: ExperimentSpec, trial: int) -> np.random.Generator:
 @functools.lru_cache(maxsize=8)
 def _setting(key: str, plane: bool):
     from dgrasp.sim.kinematics import ArmResources
-    from dgrasp.tpose.plane import tpose_plane
-    from dgrasp.tpose.sweep import tpose_table
+    from dgrasp.tpose import cache
 
-    spec = ExperimentSpec.model_validate_json(key)
-    return ArmResources(spec), tpose_plane(spec) if plane else tpose_table(spec)
+    spec = ExperimentSpec.model_validate_json(key)  # the resources' sections only: `plane` says which table
+    return ArmResources(spec), cache.plane(spec) if plane else cache.line_table(spec)
 
 
 def setting_resources(spec: ExperimentSpec):

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
-from dgrasp.files import atomic_write_csv
-from dgrasp.runs.folders import RunFolder
 from dgrasp.spec import ExperimentSpec
 
 COLUMNS = ["t", "x", "y", "z", "yaw", "x_ref", "y_ref", "speed", "speed_ref"]
@@ -71,14 +67,6 @@ def away_from_changes(frame: pd.DataFrame, guard: float = CHANGE_GUARD) -> np.nd
     for c in frame.attrs.get("changes", []):
         keep &= np.abs(t - c) >= guard
     return keep
-
-
-def run_to_folder(spec: ExperimentSpec, duration: float, out_dir: Path) -> pd.DataFrame:
-    run = RunFolder(out_dir, "trace", spec).start()
-    frame = trace(spec, duration)
-    atomic_write_csv(Path(out_dir) / "trace.csv", frame)
-    run.finish("ok", rows=len(frame), duration=duration)
-    return frame
 
 
 def summary_text(frame: pd.DataFrame) -> str:

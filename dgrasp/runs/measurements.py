@@ -1,0 +1,41 @@
+"""The run folders of the commands that measure without trials: `sweep-tpose` (tpose.csv, tpose.json) and `trace`
+(trace.csv), each with spec.yaml and run.json."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dgrasp.files import atomic_write_csv, atomic_write_json
+from dgrasp.jobs import rich_progress
+from dgrasp.runs.folders import RunFolder
+from dgrasp.spec import ExperimentSpec
+from dgrasp.tpose import sweep
+from dgrasp.trial import trace
+
+
+def sweep_to_folder(spec: ExperimentSpec, ys: np.ndarray, out_dir: Path, workers: int | None = None) -> pd.DataFrame:
+    """The `sweep-tpose` command: measure t_pose at each y (m) and write tpose.csv, tpose.json, spec.yaml and
+    run.json."""
+    run = RunFolder(out_dir, "sweep-tpose", spec).start()
+    try:
+        with rich_progress("t_pose sweep", len(ys)) as progress:
+            frame = sweep.run_sweep(spec, ys, workers=workers, progress=progress)
+        atomic_write_csv(run.path / "tpose.csv", frame)
+        atomic_write_json(run.path / "tpose.json", sweep.table_key(spec))
+    except BaseException as exc:
+        run.finish("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=repr(exc))
+        raise
+    run.finish("ok", points=len(frame))
+    return frame
+
+
+def trace_to_folder(spec: ExperimentSpec, duration: float, out_dir: Path) -> pd.DataFrame:
+    """The `trace` command: the object's motion for `duration` sim seconds, written to trace.csv."""
+    run = RunFolder(out_dir, "trace", spec).start()
+    frame = trace.trace(spec, duration)
+    atomic_write_csv(Path(out_dir) / "trace.csv", frame)
+    run.finish("ok", rows=len(frame), duration=duration)
+    return frame

@@ -1,0 +1,192 @@
+"""Where the planner's t_pose tables come from: a file named by `planner.tpose_table` (checked against the spec),
+or a table measured once and kept in the cache folder under its key (`$DGRASP_CACHE/tpose/`, default
+`~/.cache/dgrasp/tpose/`): `tpose-<key>.csv` along the pre-grasp line, `plane-<key>.csv` over the table plane, each
+with its key (`.json`). A corrupt cached line table is reported and measured again.
+
+`table_for(spec)` is what a trial reads; `check_tables` and `prepare_tables` are what a batch does before its run
+folder exists (check every table file it names, then build what is missing, in worker processes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dgrasp.errors import note
+from dgrasp.files import atomic_write_csv, atomic_write_json, atomic_write_text, writable_parent
+from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
+from dgrasp.tpose import plane as planes
+from dgrasp.tpose import sweep
+from dgrasp.tpose.lookup import TPosePlane, TPoseTable
+
+
+def cache_dir() -> Path:
+    """Where auto-built t_pose tables are kept: $DGRASP_CACHE (what --cache sets), else ~/.cache/dgrasp."""
+    root = os.environ.get("DGRASP_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "dgrasp"
+
+
+def key_hash(key: dict) -> str:
+    """16 hex digits of the SHA-256 of a table's key."""
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def cached_path(spec: ExperimentSpec) -> Path:
+    """The cache file of the auto-built table for `spec`: its plane or its line table (it may not exist yet)."""
+    if planes.uses_plane(spec):
+        return cache_dir() / "tpose" / f"plane-{key_hash(planes.plane_key(spec))}.csv"
+    return cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
+
+
+def table_for(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPoseTable | TPosePlane:
+    """The table the planner of `spec` reads: its t_pose plane (a belt at any pose) or its line table."""
+    if planes.uses_plane(spec):
+        return plane(spec, workers, progress)
+    return line_table(spec, workers, progress)
+
+
+# -- the line table ---------------------------------------------------------------------------------------------
+
+
+def line_table(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPoseTable:
+    """The planner's t_pose(y) table: the file named by planner.tpose_table (checked), or a cached auto-built one
+    (a corrupt cache file is reported and built again)."""
+    key = sweep.table_key(spec)
+    if spec.planner.tpose_table != "auto":
+        return load_table(Path(spec.planner.tpose_table), key)
+    path = cached_path(spec)
+    if path.is_file():
+        try:
+            return load_table(path, key)
+        except SpecError as exc:
+            note(f"{path}: a corrupt cached t_pose table ({exc.message}); building it again")
+    frame = sweep.run_sweep(spec, sweep.auto_ys(spec), workers=workers, progress=progress)
+    atomic_write_csv(path, frame)
+    atomic_write_json(path.with_suffix(".json"), key)
+    atomic_write_text(path.parent / f"tpose-{key_hash(key)}.spec.yaml", spec_to_yaml(spec))
+    return load_table(path, key)
+
+
+def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
+    """Read a tpose.csv; if expected_key is given, the table's key (tpose.json beside it, or the spec.yaml of its
+    run folder) must match it. Raises SpecError naming planner.tpose_table."""
+    path = Path(path)
+    if path.is_dir():
+        raise SpecError(str(path), "planner.tpose_table", "is a folder; expected a tpose.csv file")
+    if not path.is_file():
+        raise SpecError(str(path), "planner.tpose_table", "no such t_pose table file")
+    table = _read_table(path)
+    if expected_key is not None:
+        key = _read_key(path)
+        if key is None:
+            raise SpecError(
+                str(path), "planner.tpose_table", "no tpose.json or spec.yaml beside it to check it against"
+            )
+        diff = {k: (key.get(k), v) for k, v in expected_key.items() if key.get(k) != v}
+        if diff:
+            shown = ", ".join(f"{k}: table {a} vs spec {b}" for k, (a, b) in diff.items())
+            raise SpecError(str(path), "planner.tpose_table", f"built for another setting ({shown})")
+    return TPoseTable(table.y, table.t_pose, expected_key or {})
+
+
+def _read_table(path: Path) -> TPoseTable:
+    """The (y, t_pose) points of a tpose.csv, checked: numbers, distinct finite y, t_pose ≥ 0 where reachable."""
+
+    def bad(why: str) -> SpecError:
+        return SpecError(str(path), "planner.tpose_table", f"not a usable tpose.csv ({why})")
+
+    try:
+        frame = pd.read_csv(path)
+    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+        raise bad(type(exc).__name__) from None
+    missing = [c for c in ("y", "reachable", "t_pose_actual") if c not in frame.columns]
+    if missing:
+        raise bad(f"no column {', '.join(missing)}")
+    reachable = frame["reachable"]
+    if reachable.dtype != bool and not (pd.api.types.is_integer_dtype(reachable) and reachable.isin([0, 1]).all()):
+        raise bad("reachable is not True/False")
+    y = pd.to_numeric(frame["y"], errors="coerce").to_numpy(dtype=float)
+    t = pd.to_numeric(frame["t_pose_actual"], errors="coerce").to_numpy(dtype=float)
+    t = np.where(reachable.to_numpy(dtype=bool), t, np.nan)
+    if len(y) < 2 or not np.isfinite(y).all() or len(np.unique(y)) != len(y):
+        raise bad("y must be at least 2 distinct numbers")
+    if np.any(t < 0) or not np.isfinite(t).any() or np.isinf(t).any():
+        raise bad("t_pose_actual must be ≥ 0 s where reachable, and some point reachable")
+    return TPoseTable.from_points(y, t)
+
+
+def _read_key(path: Path) -> dict | None:
+    sidecar = path.with_suffix(".json")
+    if sidecar.is_file():
+        try:
+            key = json.loads(sidecar.read_text())
+        except (ValueError, OSError, UnicodeDecodeError):
+            raise SpecError(str(sidecar), "planner.tpose_table", "not a valid tpose.json") from None
+        if not isinstance(key, dict):
+            raise SpecError(str(sidecar), "planner.tpose_table", "not a valid tpose.json")
+        return key
+    spec_file = path.parent / "spec.yaml"
+    if spec_file.is_file():
+        return sweep.table_key(load_spec(spec_file))
+    return None
+
+
+# -- the plane --------------------------------------------------------------------------------------------------
+
+
+def plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPosePlane:
+    """The planner's t_pose plane for `spec`: a cached one, or built and cached (cache_dir()/tpose/plane-*.csv)."""
+    if spec.planner.tpose_table != "auto":
+        raise SpecError("spec", "planner.tpose_table", "a t_pose file is a line table; a plane is always built (auto)")
+    key = planes.plane_key(spec)
+    path = cached_path(spec)
+    if path.is_file():
+        return planes.from_frame(pd.read_csv(path), key)
+    built = planes.build_plane(spec, workers, progress)
+    atomic_write_csv(path, planes.to_frame(built))
+    atomic_write_json(path.with_suffix(".json"), key)
+    return built
+
+
+# -- the tables of a batch ---------------------------------------------------------------------------------------
+
+
+def distinct_tables(specs: Sequence[ExperimentSpec]) -> list[ExperimentSpec]:
+    """One spec per distinct table (line or plane) of a batch's settings."""
+    distinct: dict[str, ExperimentSpec] = {}
+    for spec in specs:
+        key = planes.plane_key(spec) if planes.uses_plane(spec) else sweep.table_key(spec)
+        distinct.setdefault(repr(sorted(key.items())) + spec.planner.tpose_table, spec)
+    return list(distinct.values())
+
+
+def check_tables(specs: Sequence[ExperimentSpec]) -> list[Path]:
+    """Check every table file a batch names (SpecError) and that the cache can take the tables still to build;
+    returns the cache files to build."""
+    missing = []
+    for spec in distinct_tables(specs):
+        if spec.planner.tpose_table != "auto":
+            load_table(Path(spec.planner.tpose_table), sweep.table_key(spec))
+        elif not cached_path(spec).is_file():
+            missing.append(cached_path(spec))
+    if missing:
+        writable_parent(missing[0].parent, "cache")
+    return missing
+
+
+def prepare_tables(specs: Sequence[ExperimentSpec], workers: int | None = None) -> None:
+    """Load, or build into the cache, every table of a batch, before its run folder exists (on `workers`)."""
+    from dgrasp.jobs import rich_progress
+
+    for spec in distinct_tables(specs):
+        if spec.planner.tpose_table == "auto" and not cached_path(spec).is_file() and not planes.uses_plane(spec):
+            with rich_progress(f"t_pose table for {spec.robot} (cached)", 0) as bar:
+                table_for(spec, workers=workers, progress=bar)
+        else:
+            table_for(spec, workers=workers)
