@@ -1,4 +1,9 @@
-"""dgrasp: headless PyBullet experiments on grasping objects that move along deterministic paths."""
+"""dgrasp: headless PyBullet experiments on grasping objects that move along deterministic paths.
+
+The packages are layers; each one's docstring says what it owns and what it may import (tests/test_architecture.py
+holds them to it). Shared modules, which any package may import and which import only one another: errors,
+failures, files, jobs, registry, stats. Applications, which may import anything: reproduce, __main__.
+"""
 
 import os
 

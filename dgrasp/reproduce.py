@@ -160,10 +160,10 @@ FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower
 def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
     """The headline settings, powered: the paper's geometry at 0.1 m/s with both robots, the belt at 0.5 m/s, the
     circle and the sinusoid at 0.3 m/s, and the paper's static test, each for every controller in
-    dgrasp.controllers.CONTROLLERS."""
-    from dgrasp.controllers import CONTROLLERS
+    dgrasp.registry (the built-in ones)."""
+    from dgrasp import registry
 
-    controllers = ("controller.type=" + ",".join(CONTROLLERS),)
+    controllers = ("controller.type=" + ",".join(registry.BUILTIN["controller"]),)
     return (
         Study("paper.yaml", "full/paper", controllers, ("path.speed=0.1",), trials),
         Study("paper.yaml", "full/fetch-paper", controllers, ("robot=fetch", "path.speed=0.1"), trials),

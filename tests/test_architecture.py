@@ -1,9 +1,11 @@
-"""The house rules, checked on the code itself: module and function sizes, who imports pybullet, no import cycles,
-and a pure core that imports without PyBullet."""
+"""The house rules, checked on the code itself: the layers each package declares and the imports that keep to
+them, at most eight top-level modules, no file name repeated across packages, module and function sizes, who
+imports pybullet, no import cycles, and a pure core that imports without PyBullet."""
 
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +14,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "dgrasp"
+MAX_TOP_MODULES = 8  # besides __init__ and __main__
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
 PURE = [
@@ -31,6 +34,97 @@ def modules() -> list[Path]:
 def module_name(path: Path) -> str:
     parts = path.relative_to(ROOT).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def packages() -> list[str]:
+    return sorted(p.parent.name for p in PACKAGE.glob("*/__init__.py"))
+
+
+def declared(docstring: str, heading: str) -> list[str]:
+    """The names after `heading:` in a docstring, up to the sentence's end ("a, b, and c.")."""
+    found = re.search(rf"{heading}[^:]*:(.*?)(?:\.(?:\s|$)|;)", docstring, flags=re.S)
+    assert found, f"no {heading!r} in {docstring[:60]!r}…"
+    return [w for w in re.split(r"[,\s]+", found.group(1).replace(" and ", " ")) if w]
+
+
+def top_docstring() -> str:
+    return ast.get_docstring(ast.parse((PACKAGE / "__init__.py").read_text()))
+
+
+SHARED = declared(top_docstring(), "Shared modules")
+APPLICATIONS = declared(top_docstring(), "Applications")
+
+
+def may_import(package: str) -> set[str] | None:
+    """What a package's __init__ docstring says it may import (None: any package), shared modules aside."""
+    doc = ast.get_docstring(ast.parse((PACKAGE / package / "__init__.py").read_text())) or ""
+    words = declared(doc, "May import")
+    if words[:2] == ["any", "package"]:
+        return None
+    return {w for w in words if w in packages()}
+
+
+def layer_of(module: str) -> str | None:
+    """The package (or shared/application module) a dgrasp module belongs to; None for dgrasp itself."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "dgrasp" and len(parts) > 1 else None
+
+
+def layer_imports(path: Path) -> set[str]:
+    """The layers a file imports, lazy imports inside functions included."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names = [f"dgrasp.{a.name}" for a in node.names] if node.module == "dgrasp" else [node.module]
+        out |= {layer for n in names if (layer := layer_of(n)) and layer != "__version__"}
+    return out
+
+
+def test_every_package_declares_what_it_may_import_and_keeps_to_it():
+    wrong = {}
+    for package in packages():
+        allowed = may_import(package)
+        if allowed is None:
+            continue
+        for path in sorted((PACKAGE / package).rglob("*.py")):
+            bad = layer_imports(path) - allowed - set(SHARED) - {package}
+            if bad:
+                wrong[str(path.relative_to(ROOT))] = sorted(bad)
+    assert not wrong, f"imports a package's docstring does not allow: {wrong}"
+
+
+def test_shared_modules_import_only_one_another():
+    for name in SHARED:
+        assert (PACKAGE / f"{name}.py").is_file(), name
+        assert layer_imports(PACKAGE / f"{name}.py") <= set(SHARED), name
+
+
+def test_the_declared_layers_have_no_cycle():
+    graph = {p: may_import(p) for p in packages()}
+    graph = {p: deps for p, deps in graph.items() if deps is not None}
+    order: list[str] = []
+    while graph:
+        free = sorted(p for p, deps in graph.items() if not deps & set(graph))
+        assert free, f"the declared layers form a cycle among {sorted(graph)}"
+        order += free
+        graph = {p: deps for p, deps in graph.items() if p not in free}
+
+
+def test_the_top_of_dgrasp_holds_at_most_eight_modules_each_declared():
+    top = sorted(p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "__main__"))
+    assert len(top) <= MAX_TOP_MODULES, top
+    assert set(top) == set(SHARED) | set(APPLICATIONS) - {"__main__"}
+
+
+def test_no_file_name_repeats_across_packages():
+    seen: dict[str, list[str]] = {}
+    for path in modules():
+        if path.name != "__init__.py":
+            seen.setdefault(path.name, []).append(str(path.relative_to(ROOT)))
+    assert not {n: ps for n, ps in seen.items() if len(ps) > 1}
 
 
 def test_no_module_is_over_the_limit():

@@ -125,6 +125,7 @@ def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
     from types import SimpleNamespace
 
     from dgrasp.controllers import make_controller
+    from dgrasp.controllers.interface import Observation, StepResult
     from dgrasp.predict.yaw import YawOffset
     from dgrasp.spec import load_spec
     from tests.conftest import EXPERIMENTS
@@ -141,8 +142,12 @@ def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
     for side in (1, -1):  # the object's +s axis along the motion, or against it
         heading = omega * t_seen + np.pi / 2
         controller.yaws = YawOffset(0.0)
-        controller.yaws.update(t_seen, heading - controller.grasp.angle - np.pi / 2 + (0 if side > 0 else np.pi))
+        yaw = heading - controller.grasp.angle - np.pi / 2 + (0 if side > 0 else np.pi)
+        seen = Observation(t_seen, 0.0, 0.0, t_seen, yaw, yaw_period=2 * np.pi)  # ground truth tells the ends apart
+        controller.observe_yaws(StepResult(t_seen, (seen,)))
         assert controller._leading() == side
+    controller.observe_yaws(StepResult(t_seen, (Observation(t_seen, 0.0, 0.0, t_seen, yaw, yaw_period=np.pi),)))
+    assert controller._leading() == 0  # a yaw known modulo a half turn cannot tell which side leads
 
 
 def _mismatch_at_first_touch(width, velocity, yaw_rate, yaw_error, lag) -> float:

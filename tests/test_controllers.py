@@ -1,10 +1,9 @@
-"""The environment/controller seam: a new controller is one class and one registry line; the environment charges
+"""The environment/controller seam: a new controller is one class, named by its import path; the environment charges
 compute and perceives as documented."""
 
 import numpy as np
 import pytest
 
-from dgrasp.controllers import CONTROLLERS
 from dgrasp.controllers.base import Controller
 from dgrasp.controllers.interface import FollowTrajectory, Perceive, Think
 from dgrasp.failures import Failure
@@ -39,9 +38,8 @@ def smoke():
     return load_spec(EXPERIMENTS / "smoke.yaml")
 
 
-def test_a_new_controller_is_one_class_and_one_registry_line(smoke, monkeypatch):
-    monkeypatch.setitem(CONTROLLERS, "watch", WatchController)
-    spec = with_overrides(smoke, ["controller.type=watch"])
+def test_a_controller_defined_outside_dgrasp_runs_by_its_import_path(smoke):
+    spec = with_overrides(smoke, ["controller.type=tests.test_controllers:WatchController"])
     result = run_trial(spec, 0)
     assert not result.success and result.failure_reason == "not_attempted"
     assert result.observations == 121 and "watched 121" in result.detail  # 60 Hz from t = 0 to 2 s, both ends

@@ -5,8 +5,10 @@ import pandas as pd
 import pytest
 
 from dgrasp import reproduce
-from dgrasp.controllers import CONTROLLERS
+from dgrasp.registry import BUILTIN
 from dgrasp.runs import batch as evaluate
+
+CONTROLLERS = tuple(BUILTIN["controller"])
 
 
 def test_the_full_profile_is_the_headline_settings_for_every_controller():

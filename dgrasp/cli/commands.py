@@ -128,6 +128,7 @@ def validate(spec_path: Path, sets: Sequence[str] | None, cache: Path | None = N
     source = str(spec_path) if not sets else f"{spec_path} (with --set)"
     preflight.use_cache(cache)
     preflight.check_camera(s, source)
+    preflight.check_controller(s, source)
     point = engine.GridPoint(s)
     tables.check_tables([s])
     engine.check_feasible([point], workers=1, source=source)

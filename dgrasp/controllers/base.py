@@ -8,6 +8,7 @@ into trials.csv columns, and says when it is finished and why.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -122,6 +123,8 @@ class Controller(ABC):
     (decide; return commands or None). Decisions go to `report` at once (the recorder may end the trial there);
     `outcome` is set when finished."""
 
+    yaw_period = math.pi  # what the latest observed yaw is known modulo (rad): π until an observer says 2π
+
     def __init__(self, spec):
         self.spec = spec
         self.phase = Phase.RAMP
@@ -172,6 +175,7 @@ class Controller(ABC):
         if self.yaws is not None:
             for obs in step.observations:
                 self.yaws.update(obs.t, obs.yaw)
+                self.yaw_period = obs.yaw_period
 
     def yaw_offset(self, predict) -> float:
         """Grasp yaw minus the predicted heading (rad): 0 for the cube, whose grasp follows the heading."""

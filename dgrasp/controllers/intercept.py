@@ -30,7 +30,6 @@ from dgrasp.planning.trapezoid import gripper_close_time
 from dgrasp.predict.configure import predictor_for
 from dgrasp.predict.frame import in_robot_frame
 from dgrasp.predict.yaw import headings
-from dgrasp.trial.observers import yaw_period
 
 LIFT_HOLD = 0.3  # hold after the lift before judging (s)
 CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
@@ -244,7 +243,7 @@ class InterceptController(Controller):
         or 0 when its yaw is not seen or seen only modulo a half turn. From the latest observed yaw and the
         predicted heading at that observation's time: a carrier that turns the object turns it with its heading."""
         samples = self.yaws.samples if self.yaws is not None else ()
-        if not samples or yaw_period(self.spec.observer.type) < 2 * math.pi:
+        if not samples or self.yaw_period < 2 * math.pi:
             return 0
         t, yaw = samples[-1]
         heading = float(headings(self.predictor.predict, np.array([t]))[0])

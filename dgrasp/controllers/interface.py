@@ -7,6 +7,7 @@ the world never waits.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,13 +62,15 @@ Command = FollowTrajectory | SetGripper | GraspVelocity | Think | Perceive
 @dataclass(frozen=True)
 class Observation:
     """One observed object position: (x, y) in the table frame (m) sampled at sim time t (s), usable from `ready`;
-    `yaw` the object frame's yaw (rad; NaN when the observer does not see it)."""
+    `yaw` the object frame's yaw (rad; NaN when the observer does not see it), known modulo `yaw_period` (rad:
+    2π, or π when the observer cannot tell the object's ends apart)."""
 
     t: float
     x: float
     y: float
     ready: float
     yaw: float = float("nan")
+    yaw_period: float = math.pi
 
 
 @dataclass(frozen=True)

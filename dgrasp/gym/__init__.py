@@ -1,6 +1,8 @@
 """dgrasp as a Gymnasium environment (the optional extra `gym`): `import dgrasp.gym` registers
 `dgrasp/DynamicGrasp-v0`; `gymnasium.make("dgrasp/DynamicGrasp-v0", spec="experiments/linear.yaml",
 overrides={"path.speed": 0.3})`. See docs/gym.md.
+
+May import: trial, controllers, sim, tpose, predict, planning, motion, spec, and dgrasp's shared modules.
 """
 
 from __future__ import annotations

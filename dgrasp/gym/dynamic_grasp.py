@@ -19,7 +19,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from dgrasp.controllers import CONTROLLERS, make_controller
+from dgrasp.controllers import controller_class, make_controller
 from dgrasp.controllers.base import Lifted
 from dgrasp.failures import Failure
 from dgrasp.gym.agent import ActionController, ObservationBuffer, checked_action, observation_keys, observe
@@ -84,11 +84,11 @@ class DynamicGraspEnv(gymnasium.Env):
         camera: str = "oblique",
     ):
         self.experiment = resolve_spec(spec, overrides)
-        if controller is not None and controller in CONTROLLERS and controller != self.experiment.controller.type:
-            self.experiment = with_overrides(self.experiment, [f"controller.type={controller}"], "controller")
+        if controller is not None:
+            controller_class(controller)  # ValueError naming the choices for a name nothing gives
+            if controller != self.experiment.controller.type:
+                self.experiment = with_overrides(self.experiment, [f"controller.type={controller}"], "controller")
         self.control_hz = _checked_rate(control_hz, self.experiment.sim.rate_hz)
-        if controller is not None and controller not in CONTROLLERS:
-            raise ValueError(f"controller: expected None or one of {', '.join(CONTROLLERS)}, got {controller!r}")
         if int(n_observations) != n_observations or not 1 <= n_observations <= 1000:
             raise ValueError(f"n_observations: expected an integer from 1 to 1000, got {n_observations!r}")
         if not (math.isfinite(shaping) and shaping >= 0):

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dgrasp import registry
 from dgrasp.motion.arrays import clip, times
 from dgrasp.motion.profiles import Profile, drawn, make_profile
 
@@ -251,7 +252,7 @@ class StaticPath(Path):
         return np.broadcast_to(np.array([1.0, 0.0]), (*s.shape, 2)).copy()
 
 
-def static_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0) -> StaticPath:
+def static_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0, base=None) -> StaticPath:
     """The resting object of a `static` path: at path.position, moved within ±path.spread on x then y by `rng`."""
     position = np.asarray(spec_path.position, dtype=float)
     if spec_path.spread > 0 and rng is not None:
@@ -268,31 +269,38 @@ def path_omega(spec_path) -> float:
     return 0.0
 
 
+def speed_profile(spec_path, rng: np.random.Generator | None) -> SpeedProfile:
+    """The path's speed over time: the ramp to path.speed, then path.profile (its draws from `rng`)."""
+    shape = spec_path.profile
+    run = None if shape.type == "constant" else make_profile(shape, spec_path.speed, rng)
+    return SpeedProfile(spec_path.speed, spec_path.ramp, run)
+
+
+def linear_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0, base=None) -> LinearPath:
+    """A `linear` path: the belt's pose (drawn first), then its speed profile."""
+    pose = belt_pose(spec_path, rng, base)
+    return LinearPath(pose, speed_profile(spec_path, rng), offset)
+
+
+def sinusoidal_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0, base=None) -> SinusoidalPath:
+    """A `sinusoidal` path: the belt's pose (drawn first), then its speed profile."""
+    pose = belt_pose(spec_path, rng, base)
+    profile = speed_profile(spec_path, rng)
+    return SinusoidalPath(pose, spec_path.amplitude, spec_path.frequency, profile, offset)
+
+
+def circular_path(spec_path, rng: np.random.Generator | None, offset: float = 0.0, base=None) -> CircularPath:
+    """A `circular` path: a turntable about path.center (degrees become radians here)."""
+    angle = np.radians(spec_path.start_angle)
+    profile = speed_profile(spec_path, rng)
+    return CircularPath(spec_path.center, spec_path.radius, angle, spec_path.direction, profile, offset)
+
+
 def from_spec(spec_path, offset: float = 0.0, rng: np.random.Generator | None = None, base=None) -> Path:
-    """Build a Path from a spec's `path` section (degrees become radians here).
+    """Build a Path from a spec's `path` section, by the builder the registry names for path.type.
 
     `rng` draws what the spec leaves to chance, in a fixed order: the belt's pose (distance, then angle), then the
     profile's (a step's time, the random profile's changes); without it ranges take their midpoints and the random
     profile stays at its nominal speed. `base` is the robot base (x, y) in the table frame, for path.pose.
     """
-    kind = spec_path.type
-    if kind == "static":
-        return static_path(spec_path, rng, offset)
-    pose = belt_pose(spec_path, rng, base) if kind in ("linear", "sinusoidal") else None
-    shape = spec_path.profile
-    run = None if shape.type == "constant" else make_profile(shape, spec_path.speed, rng)
-    profile = SpeedProfile(spec_path.speed, spec_path.ramp, run)
-    if kind == "linear":
-        return LinearPath(pose, profile, offset)
-    if kind == "sinusoidal":
-        return SinusoidalPath(pose, spec_path.amplitude, spec_path.frequency, profile, offset)
-    if kind == "circular":
-        return CircularPath(
-            spec_path.center,
-            spec_path.radius,
-            np.radians(spec_path.start_angle),
-            spec_path.direction,
-            profile,
-            offset,
-        )
-    raise ValueError(f"unknown path type {kind!r}")
+    return registry.load("path", spec_path.type)(spec_path, rng, offset, base)

@@ -21,6 +21,8 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from dgrasp import registry
+
 RANDOM_HORIZON = 600.0  # s: the random profile draws its changes this far (the longest trial sim.max_sim_s allows)
 
 
@@ -182,45 +184,34 @@ def drawn(value, rng: np.random.Generator | None) -> float:
     return float(value)
 
 
-def _constant(spec, speed, rng) -> Knots:
+def constant_profile(spec, speed, rng) -> Knots:
     return constant(speed)
 
 
-def _step(spec, speed, rng) -> Knots:
+def step_profile(spec, speed, rng) -> Knots:
     return step(speed, drawn(spec.at, rng), spec.to)
 
 
-def _ramp(spec, speed, rng) -> Knots:
+def ramp_profile(spec, speed, rng) -> Knots:
     return ramp(speed, drawn(spec.at, rng), spec.to, spec.duration)
 
 
-def _stop_and_go(spec, speed, rng) -> StopAndGo:
+def stop_and_go_profile(spec, speed, rng) -> StopAndGo:
     return StopAndGo(speed, spec.run_s, spec.stop_s)
 
 
-def _segments(spec, speed, rng) -> Knots:
+def segments_profile(spec, speed, rng) -> Knots:
     return segments(speed, spec.count, spec.end_factor, spec.length)
 
 
-def _random(spec, speed, rng) -> Knots:
+def random_profile(spec, speed, rng) -> Knots:
     return random_steps(speed, spec.rate, spec.low, spec.high, rng)
 
 
-def _modulated(spec, speed, rng) -> Modulated:
+def modulated_profile(spec, speed, rng) -> Modulated:
     return Modulated(speed, spec.amplitude, spec.period)
-
-
-PROFILES = {
-    "constant": _constant,
-    "step": _step,
-    "ramp": _ramp,
-    "stop_and_go": _stop_and_go,
-    "segments": _segments,
-    "random": _random,
-    "modulated": _modulated,
-}
 
 
 def make_profile(spec_profile, speed: float, rng: np.random.Generator | None = None) -> Profile:
     """The profile a spec's `path.profile` names, at nominal speed `speed`; its random draws come from `rng`."""
-    return PROFILES[spec_profile.type](spec_profile, float(speed), rng)
+    return registry.load("profile", spec_profile.type)(spec_profile, float(speed), rng)

@@ -1,5 +1,8 @@
 """Path prediction (pure numpy): the paper's RLS estimators, ω estimation, and the predictor with its convergence
-test. `rls` holds the update equations, `omega` the frequency search, `predictor` the policy around them."""
+test. `rls` holds the update equations, `omega` the frequency search, `predictor` the policy around them.
+
+May import: motion, spec, and dgrasp's shared modules.
+"""
 
 from dgrasp.predict.omega import estimate_omega
 from dgrasp.predict.predictor import PathPredictor

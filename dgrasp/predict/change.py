@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dgrasp import registry
 from dgrasp.predict.features import check_count, check_real
 
 
@@ -111,18 +112,15 @@ class CusumDetector:
         return self.detections[0].t if self.detections else math.nan
 
 
-def _off(spec) -> None:
+def no_detector(spec) -> None:
     return None
 
 
-def _cusum(spec) -> CusumDetector:
+def cusum_detector(spec) -> CusumDetector:
     p = spec.predictor
     return CusumDetector(p.detect_threshold, p.detect_drift, warmup=p.min_observations)
 
 
-DETECTORS = {"off": _off, "cusum": _cusum}
-
-
 def make_detector(spec) -> CusumDetector | None:
     """The detector `predictor.detector` names (None for off)."""
-    return DETECTORS[spec.predictor.detector](spec)
+    return registry.load("detector", spec.predictor.detector)(spec)

@@ -4,6 +4,8 @@ The trial is re-run deterministically (`run_trial` with the evaluation's seed) w
 (TinyRenderer, a camera preset of dgrasp/sim/camera.py) every 1/fps sim seconds; overlays (overlay.py) show the true
 path, the path predicted at the decision, the chosen intercept, the sim time and the phase; frames go to a GIF or
 an MP4 (sinks.py). Rendering only reads the world, so the trial's row is the one `dgrasp evaluate` writes.
+
+May import: trial, controllers, sim, tpose, report, planning, motion, spec, and dgrasp's shared modules.
 """
 
 from dgrasp.render.animation import RenderInfo, expected_frames, render_trial, row_differences, summary_text

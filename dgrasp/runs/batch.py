@@ -184,7 +184,9 @@ def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions,
     check_free(out_dir)
     preflight.check_scheduler(opts.backend, opts.scheduler)
     for point in points:
-        preflight.check_camera(point.spec, source if not point.values else f"--grid {point.label()}")
+        where = source if not point.values else f"--grid {point.label()}"
+        preflight.check_camera(point.spec, where)
+        preflight.check_controller(point.spec, where)
     cache.check_tables([p.spec for p in points])
     configs = {p.config_hash for p in points}
     return journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force, write=False)

@@ -107,6 +107,17 @@ def check_scheduler(backend: str, scheduler: str | None, timeout: float = SCHEDU
         raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers at {host}:{port} ({why})") from None
 
 
+def check_controller(spec: ExperimentSpec, source: str) -> None:
+    """controller.type must give a Controller subclass (an import path was only imported by the spec's check)."""
+    from dgrasp.controllers import controller_class
+
+    try:
+        controller_class(spec.controller.type)
+    except ValueError as exc:
+        key, _, why = str(exc).partition(": ")
+        raise SpecError(source, key, why) from None
+
+
 def check_camera(spec: ExperimentSpec, source: str) -> None:
     """A camera observer must look somewhere: eye ≠ target and not straight along its up axis."""
     if spec.observer.type != "camera":

@@ -1,6 +1,8 @@
 """Everything that touches PyBullet lives here. PyBullet's own console output goes to a log file, not stdout.
 
 The log is $DGRASP_PYBULLET_LOG when set (the CLI points it into the run folder), else the null device.
+
+May import: planning, motion, spec, and dgrasp's shared modules. The only package that imports pybullet.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Carriers move the object by contact only, one class per path type, chosen through CARRIERS.
+"""Carriers move the object by contact only, one class per path type, chosen through the registry (kind "carrier").
 
 A linear belt is a static box held at its home pose whose base velocity is the belt's surface velocity; a circle
 is a static turntable that really rotates; a sinusoid is a static carrier plate moved along the path with its
@@ -15,6 +15,7 @@ import numpy as np
 import pybullet as pb
 from pybullet_utils.bullet_client import BulletClient
 
+from dgrasp import registry
 from dgrasp.motion import paths
 from dgrasp.spec.path_section import PLATE_MARGIN, TURNTABLE_MARGIN
 
@@ -165,17 +166,9 @@ class Pad(Carrier):
         pass
 
 
-CARRIERS: dict[str, type[Carrier]] = {
-    "linear": LinearBelt,
-    "circular": Turntable,
-    "sinusoidal": CarrierPlate,
-    "static": Pad,
-}
-
-
 def make_carrier(client: BulletClient, path: paths.Path, spec, dt: float) -> Carrier:
-    """The carrier of the spec's path type (a new path type is one class here and one line in CARRIERS)."""
-    return CARRIERS[spec.path.type](client, path, spec, dt)
+    """The carrier of the spec's path type, as the registry names it (kind "carrier")."""
+    return registry.load("carrier", spec.path.type)(client, path, spec, dt)
 
 
 def box(client: BulletClient, half, position, mass: float, color) -> int:

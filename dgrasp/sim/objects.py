@@ -1,4 +1,4 @@
-"""The objects a trial can grasp, one class per `object.shape`, chosen through OBJECTS.
+"""The objects a trial can grasp, one class per `object.shape`, chosen through the registry (kind "object").
 
 Each says what its collision shape is (vertices in the body frame, for grasp synthesis: dgrasp/grasp.py) and how
 to create its body. An object rests on the carrier before observation starts: shapes that may tip (meshes) are
@@ -18,6 +18,7 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
+from dgrasp import registry
 from dgrasp.planning.grasp import CLEARANCE, Grasp, Ungraspable, pad_height, quaternion_matrix, synthesize, too_heavy
 from dgrasp.sim.arm import new_client
 from dgrasp.spec.object_section import ObjectSpec, mesh_urdf
@@ -113,13 +114,10 @@ class RandomUrdf(Mesh):
         return Path(pybullet_data.getDataPath()) / "random_urdfs" / f"{obj.index:03d}" / f"{obj.index:03d}.urdf"
 
 
-OBJECTS: dict[str, ObjectModel] = {
-    "cube": Cube(),
-    "cuboid": Box(),
-    "cylinder": Cylinder(),
-    "mesh": Mesh(),
-    "random_urdf": RandomUrdf(),
-}
+@functools.cache
+def model_of(shape: str) -> ObjectModel:
+    """The model that builds `object.shape`, as the registry names it (kind "object")."""
+    return registry.load("object", shape)()
 
 
 def built_orientation(client, quat) -> tuple[float, float, float, float]:
@@ -195,7 +193,7 @@ def obj_vertices(path: Path) -> list[np.ndarray]:
 @functools.lru_cache(maxsize=64)
 def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
     obj = ObjectSpec.model_validate_json(obj_json)
-    model = OBJECTS[shape]
+    model = model_of(shape)
     if not model.settles:
         return (0.0, 0.0, 0.0, 1.0), float(-model.vertices(obj)[:, 2].min())
     client = new_client()
@@ -233,7 +231,7 @@ def rest_parts(obj) -> list[np.ndarray]:
     """The collision shape's convex pieces in the object frame (m)."""
     quat, _ = rest_pose(obj)
     rotation = quaternion_matrix(quat)
-    return [p @ rotation.T for p in OBJECTS[obj.shape].parts(obj)]
+    return [p @ rotation.T for p in model_of(obj.shape).parts(obj)]
 
 
 def object_grasp(spec) -> Grasp | Ungraspable:
@@ -245,7 +243,7 @@ def pad_z(spec) -> float | None:
     """The finger pads' height above the carrier for the spec's object (m; None for the cube, whose rule is the
     spec's): it does not depend on the gripper."""
     obj = spec.object
-    return None if OBJECTS[obj.shape].symmetric else pad_height(rest_vertices(obj))
+    return None if model_of(obj.shape).symmetric else pad_height(rest_vertices(obj))
 
 
 @functools.lru_cache(maxsize=64)
@@ -256,7 +254,7 @@ def _grasp(obj_json: str, gripper_json: str) -> Grasp | Ungraspable:
     heavy = too_heavy(obj.mass, obj.friction, g.force)
     if heavy:
         return Ungraspable(heavy)
-    symmetric = OBJECTS[obj.shape].symmetric  # the cube keeps its own rule: an edge under the opening (the spec's)
+    symmetric = model_of(obj.shape).symmetric  # the cube keeps its own rule: an edge under the opening (the spec's)
     clearance = 0.0 if symmetric else CLEARANCE
     parts = rest_parts(obj)
     return synthesize(np.concatenate(parts), g.max_opening, clearance, symmetric=symmetric, parts=parts)

@@ -17,7 +17,7 @@ from dgrasp.motion.odometry import base_motion
 from dgrasp.planning.grasp import Grasp, quaternion_matrix, start_yaw
 from dgrasp.sim.arm import Arm, new_client
 from dgrasp.sim.carriers import box, make_carrier
-from dgrasp.sim.objects import OBJECTS, built_orientation, object_grasp, rest_pose
+from dgrasp.sim.objects import built_orientation, model_of, object_grasp, rest_pose
 from dgrasp.sim.platform import Platform
 from dgrasp.sim.robots import robot_model
 from dgrasp.spec import ExperimentSpec
@@ -140,7 +140,7 @@ class World:
 
     def _place_object(self) -> int:
         position, quat = self._object_start()
-        return OBJECTS[self.spec.object.shape].create(self.client, self.spec.object, position, quat)
+        return model_of(self.spec.object.shape).create(self.client, self.spec.object, position, quat)
 
     def restart(
         self, spec: ExperimentSpec, start_offset: float = 0.0, path_rng: np.random.Generator | None = None

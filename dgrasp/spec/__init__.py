@@ -1,6 +1,8 @@
 """The experiment spec: a strict pydantic schema, a YAML loader that refuses ambiguity, and `--set` overrides.
 
 `schema` holds the sections, `loading` reads files and applies overrides, `reference` documents every key.
+
+May import: motion, and dgrasp's shared modules (names of methods come from dgrasp.registry).
 """
 
 from dgrasp.spec.loading import (

@@ -9,6 +9,7 @@ from typing import Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel
 
+from dgrasp import registry
 from dgrasp.spec.path_section import PATH_MODELS
 from dgrasp.spec.profile_section import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
@@ -99,16 +100,16 @@ def _row(key: str, field: Any) -> dict:
     if isinstance(default, tuple):
         default = list(default)
     extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
-    allowed = _registry_text(extra["choices"]) if "choices" in extra else allowed_text(field.annotation, field.metadata)
+    allowed = (
+        _registry_text(extra["registry"]) if "registry" in extra else allowed_text(field.annotation, field.metadata)
+    )
     return {"key": key, "types": None, "default": default, "allowed": allowed, "description": field.description or ""}
 
 
-def _registry_text(where: str) -> str:
-    """The names of a registry ("module:NAME", a dict) as choices: fields whose values a registry defines."""
-    import importlib
-
-    module, _, name = where.partition(":")
-    return " \\| ".join(getattr(importlib.import_module(module), name))
+def _registry_text(kind: str) -> str:
+    """The built-in names of a registry kind as choices (dgrasp.registry): fields whose values it defines."""
+    names = " \\| ".join(registry.BUILTIN[kind])
+    return names + (' \\| "module:Class"' if kind in registry.IMPORTABLE else "")
 
 
 def allowed_text(annotation: Any, metadata: list | tuple = ()) -> str:

@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, Strict, field_validator, model_validator
 
+from dgrasp import registry
 from dgrasp.spec.base_section import BaseSpec, base_problem
 from dgrasp.spec.object_section import ObjectSpec
 from dgrasp.spec.path_section import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
@@ -114,7 +115,7 @@ class PredictorSpec(Section):
         "off",
         description="Change detection on the fit's innovations: off, or cusum (a CUSUM of the normalised "
         "innovations; on an alarm the fit restarts from the estimated onset of the change).",
-        json_schema_extra={"choices": "dgrasp.predict.change:DETECTORS"},
+        json_schema_extra={"registry": "detector"},
     )
     detect_threshold: Annotated[Num, Field(gt=0, le=1000)] = Field(
         35.0,
@@ -156,11 +157,7 @@ class PredictorSpec(Section):
     @field_validator("detector")
     @classmethod
     def _known_detector(cls, value: str) -> str:
-        from dgrasp.predict.change import DETECTORS
-
-        if value not in DETECTORS:
-            raise ValueError(f"predictor.detector: unknown detector {value!r}; allowed: {', '.join(DETECTORS)}")
-        return value
+        return registry.check("detector", value, "predictor.detector")
 
     @model_validator(mode="after")
     def _one_memory(self) -> PredictorSpec:
@@ -299,19 +296,16 @@ class ControllerSpec(Section):
     type: Annotated[str, Strict()] = Field(
         "intercept",
         description="Which controller grasps: intercept (the paper's: wait at the predicted intercept and close "
-        "as the object arrives) or track (meet the object and grasp while moving with it).",
-        json_schema_extra={"choices": "dgrasp.controllers:CONTROLLERS"},
+        "as the object arrives), track (meet the object and grasp while moving with it), a name an installed package "
+        'registers (entry points dgrasp.controllers), or a Controller subclass by its import path "module:Class".',
+        json_schema_extra={"registry": "controller"},
     )
     track: TrackSpec = TrackSpec()
 
     @field_validator("type")
     @classmethod
     def _known(cls, value: str) -> str:
-        from dgrasp.controllers import CONTROLLERS
-
-        if value not in CONTROLLERS:
-            raise ValueError(f"controller.type: unknown controller {value!r}; allowed: {', '.join(CONTROLLERS)}")
-        return value
+        return registry.check("controller", value, "controller.type")  # controllers checks what a class is
 
 
 class GripperSpec(Section):

@@ -4,5 +4,5 @@
 t_pose(x, y, yaw) over the table plane for belts at any pose, `lookup` reads either by interpolation, and `cache`
 keys, keeps, checks and builds them: `cache.table_for(spec)` is the table a trial's planner reads.
 
-May import: spec, planning, sim (to measure), and dgrasp's shared modules (errors, files, jobs).
+May import: sim (to measure), planning, motion, spec, and dgrasp's shared modules.
 """

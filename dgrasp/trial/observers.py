@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from dgrasp import registry
 from dgrasp.controllers.interface import Observation
 
 
@@ -60,7 +61,7 @@ class GroundTruthObserver(_Observer):
         noise = self.rng.normal(0.0, self.noise_std, 2) if self.noise_std > 0 else np.zeros(2)
         x, y = state.position[:2] + noise
         self.errors.append(float(np.hypot(*noise)))
-        return Observation(state.t, float(x), float(y), state.t, float(state.yaw))
+        return Observation(state.t, float(x), float(y), state.t, float(state.yaw), self.yaw_period)
 
 
 ACQUIRE_SCALE = 4  # the full view that (re)acquires the object is rendered at 1/ACQUIRE_SCALE of each side
@@ -122,7 +123,7 @@ class CameraObserver(_Observer):
             x, y = np.array([x, y]) + self.rng.normal(0.0, self.noise_std, 2)
         truth = world.object_state().position
         self.errors.append(float(np.hypot(x - truth[0], y - truth[1])))
-        return Observation(world.t, float(x), float(y), world.t + cost, yaw)
+        return Observation(world.t, float(x), float(y), world.t + cost, yaw, self.yaw_period)
 
     def _views(self, world):
         """The object's rendered views (dgrasp/sim/views.py), by which a sighting's top-face centre becomes the body's
@@ -194,14 +195,6 @@ class CameraObserver(_Observer):
         return {**self.renders, "pixels": self.pixels}
 
 
-OBSERVERS = {"ground_truth": GroundTruthObserver, "camera": CameraObserver}
-
-
-def yaw_period(observer_type: str) -> float:
-    """The period of the yaws an observer type reports (rad): 2π, or π when it cannot tell an object's ends apart."""
-    return OBSERVERS[observer_type].yaw_period
-
-
 def make_observer(spec, rng: np.random.Generator, world):
-    """The observer a spec asks for (a new observer type is one class here and one line in OBSERVERS)."""
-    return OBSERVERS[spec.observer.type](world, spec, rng)
+    """The observer a spec asks for, as the registry names it (kind "observer")."""
+    return registry.load("observer", spec.observer.type)(world, spec, rng)
