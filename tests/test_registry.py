@@ -40,9 +40,9 @@ def test_every_builtin_name_imports_to_something_callable(kind, name):
 
 
 def test_nothing_is_imported_until_a_name_is_used():
-    code = "import sys, dgrasp.registry; print(any(m.startswith('dgrasp.') and m != 'dgrasp.registry' for m in sys.modules))"
+    code = "import sys, dgrasp.registry; print(sorted(m for m in sys.modules if m.startswith('dgrasp.')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "False"
+    assert out.strip() == "['dgrasp.registry']"
 
 
 def test_an_unknown_name_is_a_spec_error_naming_the_key_and_the_choices():
