@@ -15,7 +15,7 @@ export OMP_NUM_THREADS := 1
 export PYTHONHASHSEED := 0
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast lint format reproduce reproduce-full bench docs clean
+.PHONY: help venv test test-fast lint format reproduce reproduce-all reproduce-full bench docs clean
 
 help: ## Show this help
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  %-12s %s\n", $$1, $$2}'
@@ -41,11 +41,14 @@ format: $(STAMP) ## Apply ruff's formatting and safe fixes
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
-reproduce: $(STAMP) ## Regenerate results/ from experiments/ (sweep, evaluations, figures, results/README.md)
-	$(BIN)/python -m dgrasp.reproduce --workers $(WORKERS)
+reproduce: $(STAMP) ## The paper's figures and the headline settings into results/ (tier paper of experiments/studies.yaml)
+	$(BIN)/python -m dgrasp.reproduce --tier paper --workers $(WORKERS)
+
+reproduce-all: $(STAMP) ## Every study of experiments/studies.yaml into results/, then the figures and results/README.md
+	$(BIN)/python -m dgrasp.reproduce --tier all --workers $(WORKERS)
 
 reproduce-full: $(STAMP) ## The headline settings, 500 trials per controller, on all cores (BACKEND=dask SCHEDULER=ADDR)
-	$(BIN)/python -m dgrasp.reproduce --full --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+	$(BIN)/python -m dgrasp.reproduce --tier full --backend $(BACKEND) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
 	$(BIN)/python -m bench

@@ -1,9 +1,11 @@
-"""`make reproduce`: regenerate results/ from experiments/ — the t_pose sweep, the evaluations, the figures and
-results/README.md. Every study here is an ordinary run folder, the same as the CLI would write.
+"""`make reproduce`: regenerate results/ from experiments/studies.yaml — the t_pose sweeps, the evaluations, the
+pictures, the figures and results/README.md. Every study is an ordinary run folder, the same as the CLI would write,
+and its run.json records the tier that made it.
 
-`--full` (`make reproduce-full`) runs the headline settings instead, FULL_TRIALS trials each for every controller
-(results/full/), then the figures and README of everything under results/. `--trials N` sets the trials of every
-study run; `--estimate` runs ESTIMATE_TRIALS trials of each setting and prints what each study would cost.
+Tiers (`--tier`): `paper` (`make reproduce`: the paper's figures and the headline settings), `all` (`make
+reproduce-all`: every study, the paper's included), `full` (`make reproduce-full`: the headline settings at 500
+trials). `--trials N` sets the trials of every study run; `--estimate` times ESTIMATE_TRIALS trials of each setting
+and prints what each study would cost; `--costs` prints what each run folder took.
 """
 
 from __future__ import annotations
@@ -16,7 +18,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from dgrasp import jobs as runner
+from dgrasp.errors import InputError
 from dgrasp.render import pictures
 from dgrasp.report import plots
 from dgrasp.report import readme as report
@@ -26,155 +31,91 @@ from dgrasp.spec import load_spec
 from dgrasp.tpose import sweep
 
 EXPERIMENTS = Path("experiments")
+STUDIES_FILE = EXPERIMENTS / "studies.yaml"
 RESULTS = Path("results")
-SPEEDS = "path.speed=0.05,0.1,0.2,0.3,0.5"
-FAST_SPEEDS = "path.speed=0.7,1.0"  # the belt beyond the intercept controller's reach: grasping on the move
-FAST_SIDES = "path.direction,arm.pregrasp=-1,[0.7,0.3];1,[0.7,-0.3]"  # the arm waits upstream either way
-CONTROLLERS = "controller.type=intercept,track"
-CAMERA = ("observer.type=camera", "observer.noise_std=0", "observer.rate_hz=30")
-# How slow may planning be? Per-solve IK cost from dgrasp's measured 0.5 ms to the paper's TRAC-IK mean of 94 ms; the
-# IK budget per candidate is raised to 2 s so that only the charged time, not the timeout, decides.
-COSTS = "planner.ik_call_s=0.0005,0.002,0.01,0.094"
-COST_SETS = ("planner.ik_timeout=2",)
-LAMBDAS = "predictor.lam=1.0,0.995,0.98,0.95"
-MEMORIES = "predictor.memory_s=0.5,1,2"
-DETECTOR = "predictor.detector=off,cusum"
-# The profiles of the forgetting study: the spec and its --set options. The step's time is drawn per trial in
-# [0.3, 1.5] s (path.profile.at: [0.3, 1.5] in profiles.yaml).
-PROFILE_STUDIES = {
-    "constant": ("linear.yaml", ()),
-    "step-up": ("profiles.yaml", ()),
-    "step-down": ("profiles.yaml", ("path.speed=0.3", "path.profile.to=0.1")),
-    "segments": ("segments.yaml", ()),
-    "random": ("random_speed.yaml", ()),
-}
-VARY = "path.profile.type=constant,segments"
-# The studies of changing speeds are screens of their grids, a few trials a point, so that they stay cheap (README:
-# what each costs); the 25-trial floors of issue 17 are separate runs (docs/profiles.md).
-SCREEN_TRIALS = 2
-
-
-# The object study (issue 18): shapes beyond the cube at 0.2 m/s, and random_urdfs drawn by a fixed seed at a scale
-# that lets most fit the Panda's 8 cm opening (at 0.6, 18 of these 20 do; the other two are refused as ungraspable).
-OBJECT_SETS = {
-    "cuboid": ("object.shape=cuboid", "object.dims=[0.03,0.06,0.05]"),
-    "cylinder": ("object.shape=cylinder", "object.radius=0.025", "object.height=0.08"),
-    "duck": ("object.shape=mesh", "object.urdf=duck_vhacd.urdf"),
-}
-RANDOM_SEED, RANDOM_SCALE = 18, 0.6
-RANDOM_INDICES = (81, 122, 209, 276, 361, 392, 474, 559, 562, 574, 640, 688, 705, 735, 782, 855, 876, 951, 960, 998)
-RANDOM_SETS = ("object.shape=random_urdf", f"object.index={RANDOM_INDICES[0]}", f"object.scale={RANDOM_SCALE}")
-OBJECT_TRIALS = 3  # per setting: the study shows which objects work; the floors are measured apart (README)
-
-
-def random_indices(seed: int = RANDOM_SEED, n: int = 20) -> tuple[int, ...]:
-    """The random_urdfs of the object study: n of pybullet_data's 1000, drawn by `seed` (RANDOM_INDICES)."""
-    import numpy as np
-
-    return tuple(sorted(int(i) for i in np.random.default_rng(seed).choice(1000, n, replace=False)))
-
-
-def object_studies() -> tuple[Study, ...]:
-    linear = tuple(
-        Study("linear.yaml", f"objects/{name}-linear", (CONTROLLERS,), ("path.speed=0.2", *sets), OBJECT_TRIALS)
-        for name, sets in OBJECT_SETS.items()
-    )
-    circular = Study(
-        "circular.yaml",
-        "objects/cuboid-circular",
-        (CONTROLLERS,),
-        ("path.speed=0.2", *OBJECT_SETS["cuboid"]),
-        OBJECT_TRIALS,
-    )
-    grid = "object.index=" + ",".join(map(str, RANDOM_INDICES))
-    randoms = Study("linear.yaml", "objects/random-linear", (grid, CONTROLLERS), ("path.speed=0.2", *RANDOM_SETS), 2)
-    return (*linear, circular, randoms)
+TIERS = {"paper": ("paper",), "all": ("paper", "all"), "full": ("full",)}  # what each --tier runs
+MIN_TRIALS = 25  # a study runs enough trials to read a rate from
 
 
 @dataclass(frozen=True)
 class Study:
-    """One evaluation: a spec, grid options, and the run folder under results/."""
+    """One evaluation: a spec under experiments/, its --grid and --set options, trials per setting, the run folder
+    under results/ and the tier that runs it."""
 
     spec: str
     out: str
     grid: tuple[str, ...] = ()
     sets: tuple[str, ...] = field(default_factory=tuple)
-    trials: int = 25
+    trials: int = MIN_TRIALS
+    tier: str = "all"
 
 
-STUDIES = (
-    Study("paper.yaml", "paper", (CONTROLLERS,)),
-    Study("paper.yaml", "fetch-paper", (CONTROLLERS,), ("robot=fetch",)),
-    Study("linear.yaml", "linear", (SPEEDS, "path.direction=-1,1", CONTROLLERS)),
-    Study("linear-fast.yaml", "linear-fast", (FAST_SPEEDS, FAST_SIDES, CONTROLLERS)),
-    Study("circular.yaml", "circular", (SPEEDS, CONTROLLERS)),
-    Study("sinusoidal.yaml", "sinusoidal", (SPEEDS, CONTROLLERS)),
-    Study("linear.yaml", "ablations/lambda", ("predictor.lam=0.9,0.98,1.0",), ("path.speed=0.3",)),
-    Study("linear.yaml", "ablations/k", ("planner.k=1,4,16",), ("path.speed=0.3",)),
-    Study("linear.yaml", "ablations/noise", ("observer.noise_std=0,0.002,0.005",), ("path.speed=0.3",)),
-    Study("circular.yaml", "ablations/omega", ("predictor.omega=path,auto",), ("path.speed=0.2",)),  # path: ω given
-    Study("paper.yaml", "compute-cost/paper", (COSTS, "path.speed=0.1,0.3"), COST_SETS),
-    Study("linear.yaml", "compute-cost/dgrasp", (COSTS, "path.speed=0.1,0.3"), COST_SETS),
-    Study("linear.yaml", "camera-linear", ("path.speed=0.1,0.3",), CAMERA),
-    Study("circular.yaml", "camera-circular", (), CAMERA),
-    Study("sinusoidal.yaml", "camera-sinusoidal", (), CAMERA),
-    # Speeds that change: λ and memory_s with the detector off and on, per profile (the success-vs-λ figure), for the
-    # intercept controller; the tracking controller fits its own short memory (controller.track.local_memory_s), so
-    # only the detector is its grid ...
-    *(
-        Study(spec, f"forgetting/{name}/{kind}", grid, (*sets, *extra), SCREEN_TRIALS)
-        for name, (spec, sets) in PROFILE_STUDIES.items()
-        for kind, grid, extra in (
-            ("lam", (LAMBDAS, DETECTOR), ("controller.type=intercept",)),
-            ("memory", (MEMORIES, DETECTOR), ("controller.type=intercept",)),
-            ("track", (DETECTOR,), ("controller.type=track",)),
+@dataclass(frozen=True)
+class Sweep:
+    """A t_pose sweep of experiments/tpose.yaml with --set options, into results/<out>."""
+
+    out: str
+    sets: tuple[str, ...] = ()
+    tier: str = "paper"
+
+
+@dataclass(frozen=True)
+class PlaneCheck:
+    """The t_pose plane's lookup against `samples` executed moves of `spec`, into results/<out>."""
+
+    out: str
+    spec: str
+    samples: int
+    tier: str = "all"
+
+
+@dataclass(frozen=True)
+class Studies:
+    """experiments/studies.yaml: the sweeps, the plane check, the studies and the objects pictured in objects.png
+    (name: --set options on linear.yaml)."""
+
+    sweeps: tuple[Sweep, ...]
+    plane_check: PlaneCheck
+    studies: tuple[Study, ...]
+    objects: dict[str, tuple[str, ...]]
+
+    def of(self, tier: str) -> tuple[Study, ...]:
+        return tuple(s for s in self.studies if s.tier in TIERS[tier])
+
+
+def _record(cls, item, where: str):
+    """A dataclass from a YAML mapping, its lists as tuples; InputError naming the file and the key otherwise."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    if not isinstance(item, dict) or set(item) - names:
+        extra = sorted(set(item) - names) if isinstance(item, dict) else []
+        raise InputError(
+            f"{STUDIES_FILE}: {where}: expected a mapping of {', '.join(sorted(names))}; got {extra or item}"
         )
-    ),
-    # ... and Akinola et al.'s protocol: random belt poses, constant and vary-speed, at their 3 and 5 cm/s and beyond.
-    Study("akinola.yaml", "akinola/task", ("path.speed=0.03,0.05", VARY, CONTROLLERS), (), SCREEN_TRIALS),
-    Study("akinola.yaml", "akinola/beyond", ("path.speed=0.1,0.5", VARY, CONTROLLERS), (), SCREEN_TRIALS),
-)
-STUDIES += object_studies()
-
-# The mobile base (issue 22): the paper's static test with a fixed base (80 trials, as its results80.csv), the base
-# approaching a resting cube at 0.1 m/s (mobile.yaml) and 0.05 m/s, each against "drive, stop, then grasp"
-# (base.wait), and the base driving beside the paper's 0.1 m/s belt the same way and the opposite way (against it, the
-# object passes the arm at 0.2 m/s).
-ROBOTS = "robot=panda,fetch"
-WAIT = "base.wait=false,true"
-SLOW_APPROACH = ("base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5")
-BELT_SAME = ("base.velocity=[0,-0.1]", "base.start=[0,0.2]", "base.stop_at=5")
-BELT_OPPOSITE = ("base.velocity=[0,0.1]", "base.start=[0,-0.2]", "base.stop_at=5")
-STUDIES += (
-    Study("static.yaml", "mobile/static", (CONTROLLERS,), (), 80),
-    Study("mobile.yaml", "mobile/approach-0.1", (ROBOTS, WAIT, CONTROLLERS)),
-    Study("mobile.yaml", "mobile/approach-0.05", (WAIT, CONTROLLERS), SLOW_APPROACH, 10),
-    Study("paper.yaml", "mobile/belt-same", (ROBOTS, CONTROLLERS), BELT_SAME),
-    Study("paper.yaml", "mobile/belt-opposite", (ROBOTS, CONTROLLERS), BELT_OPPOSITE),
-)
+    try:
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in item.items()})
+    except TypeError as exc:
+        raise InputError(f"{STUDIES_FILE}: {where}: {exc}") from None
 
 
-FULL_TRIALS = 500  # per setting and controller: 500/500 has a Wilson 95 % lower bound of 0.992
-
-
-def full_studies(trials: int = FULL_TRIALS) -> tuple[Study, ...]:
-    """The headline settings, powered: the paper's geometry at 0.1 m/s with both robots, the belt at 0.5 m/s, the
-    circle and the sinusoid at 0.3 m/s, and the paper's static test, each for every controller in
-    dgrasp.registry (the built-in ones)."""
-    from dgrasp import registry
-
-    controllers = ("controller.type=" + ",".join(registry.BUILTIN["controller"]),)
-    return (
-        Study("paper.yaml", "full/paper", controllers, ("path.speed=0.1",), trials),
-        Study("paper.yaml", "full/fetch-paper", controllers, ("robot=fetch", "path.speed=0.1"), trials),
-        Study("linear.yaml", "full/linear-0.5", controllers, ("path.speed=0.5",), trials),
-        Study("circular.yaml", "full/circular-0.3", controllers, ("path.speed=0.3",), trials),
-        Study("sinusoidal.yaml", "full/sinusoidal-0.3", controllers, ("path.speed=0.3",), trials),
-        Study("static.yaml", "full/static", controllers, (), trials),  # the paper's static test, to show >= 99 %
+def read_studies(path: Path = STUDIES_FILE) -> Studies:
+    """Every study of experiments/studies.yaml, checked: known keys, tiers, at least MIN_TRIALS trials."""
+    data = yaml.safe_load(path.read_text())
+    studies = tuple(_record(Study, s, f"studies[{i}]") for i, s in enumerate(data["studies"]))
+    for i, s in enumerate(studies):
+        if s.tier not in {t for tiers in TIERS.values() for t in tiers} or s.trials < MIN_TRIALS:
+            raise InputError(f"{path}: studies[{i}] ({s.out}): tier {s.tier!r}, trials {s.trials}")
+    pics = data["pictures"]
+    randoms = pics["random_urdfs"]
+    objects = {name: tuple(sets) for name, sets in pics.items() if name != "random_urdfs"}
+    scale = randoms["scale"]
+    for i in randoms["indices"]:
+        objects[f"random {i:03d}"] = ("object.shape=random_urdf", f"object.index={i}", f"object.scale={scale}")
+    return Studies(
+        tuple(_record(Sweep, s, f"sweeps[{i}]") for i, s in enumerate(data["sweeps"])),
+        _record(PlaneCheck, data["plane_check"], "plane_check"),
+        studies,
+        objects,
     )
-
-
-SWEEPS = (("tpose", ()), ("tpose-fetch", ("robot=fetch",)))
 
 
 @dataclass(frozen=True)
@@ -187,31 +128,28 @@ class Where:
     scheduler: str | None = None
 
 
-PLANE_SPEC, PLANE_SAMPLES = "akinola.yaml", 60  # the t_pose plane's lookup against executed moves
-
-
-def run_plane_check(where: Where) -> None:
+def run_plane_check(check: PlaneCheck, where: Where) -> None:
     """results/tpose-plane/lookup.csv: the plane's lookup vs executed moves at random (x, y, yaw)."""
     from dgrasp.files import atomic_write_csv
     from dgrasp.runs.folders import RunFolder
     from dgrasp.tpose import cache
     from dgrasp.tpose import plane as tpose_plane
 
-    spec = load_spec(EXPERIMENTS / PLANE_SPEC)
-    out = where.results / "tpose-plane"
+    spec = load_spec(EXPERIMENTS / check.spec)
+    out = where.results / check.out
     run = RunFolder(out, "tpose-plane", spec).start()
     plane = cache.plane(spec, workers=where.workers)
-    frame = tpose_plane.lookup_check(spec, plane, PLANE_SAMPLES, workers=where.workers)
+    frame = tpose_plane.lookup_check(spec, plane, check.samples, workers=where.workers)
     atomic_write_csv(out / "lookup.csv", frame)
-    run.finish("ok", samples=len(frame))
-    print(f"\ntpose-plane: {tpose_plane.lookup_summary(frame)}", flush=True)
+    run.finish("ok", samples=len(frame), tier=check.tier)
+    print(f"\n{check.out}: {tpose_plane.lookup_summary(frame)}", flush=True)
 
 
-def run_sweep(out: str, sets: tuple[str, ...], where: Where) -> None:
-    spec = load_spec(EXPERIMENTS / "tpose.yaml", sets)
+def run_sweep(s: Sweep, where: Where) -> None:
+    spec = load_spec(EXPERIMENTS / "tpose.yaml", s.sets)
     ys = sweep.y_values(81, 0.4, -0.4, spec)
-    frame = sweep_to_folder(spec, ys, where.results / out, workers=where.workers)
-    print(f"\n{out}: {sweep.summary_text(frame)}", flush=True)
+    frame = sweep_to_folder(spec, ys, where.results / s.out, workers=where.workers, tier=s.tier)
+    print(f"\n{s.out}: {sweep.summary_text(frame)}", flush=True)
 
 
 def study_points(study: Study) -> list:
@@ -219,33 +157,25 @@ def study_points(study: Study) -> list:
 
 
 def run_study(study: Study, where: Where) -> None:
+    """One study into results/<out>, as `dgrasp evaluate ... --force` would run it (the argv run.json records)."""
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
-    points = study_points(study)
-    evaluate.check_feasible(points, where.workers)
-    for warning in evaluate.convergence_warnings(points):
-        print(f"{study.out}: {warning}", flush=True)
     out = where.results / study.out
     argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(out), "--trials", str(study.trials)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
-    result = evaluate.run_to_folder(
-        spec,
-        points,
-        out,
-        study.trials,
-        workers=where.workers,
-        backend=where.backend,
-        scheduler=where.scheduler,
-        argv=argv,
-        force=True,  # regenerate: start over
+    opts = evaluate.BatchOptions(
+        study.trials, where.workers, where.backend, where.scheduler, force=True, argv=tuple(argv), tier=study.tier
     )
+    batch = evaluate.plan(spec, study_points(study), out, opts, str(EXPERIMENTS / study.spec))
+    for warning in batch.warnings:
+        print(f"{study.out}: {warning}", flush=True)
+    result = evaluate.run(batch)
     print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
 
 
-def run_media(results: Path, workers: int, objects: bool = True) -> None:
-    """scene.png, the trial GIFs and (with `objects`) objects.png of the object study, on `workers` processes."""
-    randoms = {f"random {i:03d}": (*RANDOM_SETS[:1], f"object.index={i}", RANDOM_SETS[2]) for i in RANDOM_INDICES}
+def run_media(results: Path, workers: int, objects: dict[str, tuple[str, ...]] | None = None) -> None:
+    """scene.png, the trial GIFs and (given `objects`) objects.png, on `workers` processes."""
     print(flush=True)
-    for line in pictures.draw_pictures(results, workers, {**OBJECT_SETS, **randoms} if objects else None):
+    for line in pictures.draw_pictures(results, workers, objects):
         print(line, flush=True)
 
 
@@ -314,9 +244,9 @@ def _picked(study: Study, wanted: str) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
+    parser.add_argument("--tier", choices=tuple(TIERS), default="paper", help="which studies (default: paper)")
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
-    parser.add_argument("--full", action="store_true", help=f"the headline settings, {FULL_TRIALS} trials each")
     parser.add_argument("--trials", type=int, default=None, help="trials per setting of every study run")
     parser.add_argument("--estimate", action="store_true", help="print what each study costs; run none")
     parser.add_argument("--costs", action="store_true", help="print what each run folder of --out took; run none")
@@ -329,14 +259,18 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     where = Where(args.out, args.workers, args.backend, args.scheduler)
     start = time.perf_counter()
-    studies = full_studies(args.trials or FULL_TRIALS) if args.full else STUDIES
-    if args.trials and not args.full:
+    try:
+        plan = read_studies()
+    except InputError as exc:
+        parser.exit(2, f"dgrasp: {exc}\n")
+    studies = plan.of(args.tier)
+    if args.trials:
         studies = tuple(dataclasses.replace(s, trials=args.trials) for s in studies)
     if args.only:
         wanted = args.only.split(",")
         unknown = [w for w in wanted if not any(_picked(s, w) for s in studies)]
         if unknown:
-            parser.error(f"--only: no study {', '.join(unknown)}")
+            parser.error(f"--only: no study {', '.join(unknown)} in tier {args.tier}")
         studies = tuple(s for s in studies if any(_picked(s, w) for w in wanted))
     if args.costs:
         print(measured_costs(where.results))
@@ -345,24 +279,30 @@ def main(argv: list[str] | None = None) -> int:
         print(estimate(studies, args.workers or runner.default_workers()))
         return 0
     workers = args.workers or runner.default_workers()
+    everything = not args.only and args.tier != "full"
     if args.media_only:
-        run_media(where.results, workers, objects=False)
-        try:
-            run_figures(where.results, workers)
-        except plots.NoResultsError as exc:
-            print(f"{exc}; {where.results / 'README.md'} not written", flush=True)
+        run_media(where.results, workers)
+        _figures_or_note(where.results, workers)
         return 0
-    for out, sets in () if args.full or args.only else SWEEPS:
-        run_sweep(out, sets, where)
-    if not (args.full or args.only):
-        run_plane_check(where)
+    for s in plan.sweeps if everything else ():
+        if s.tier in TIERS[args.tier]:
+            run_sweep(s, where)
+    if everything and plan.plane_check.tier in TIERS[args.tier]:
+        run_plane_check(plan.plane_check, where)
     for study in studies:
         run_study(study, where)
-    if not (args.full or args.only):
-        run_media(where.results, workers)
+    if everything:
+        run_media(where.results, workers, plan.objects if args.tier == "all" else None)
     run_figures(where.results, workers)
-    print(f"reproduce: done in {time.perf_counter() - start:.0f} s", flush=True)
+    print(f"reproduce --tier {args.tier}: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
+
+
+def _figures_or_note(results: Path, workers: int) -> None:
+    try:
+        run_figures(results, workers)
+    except plots.NoResultsError as exc:
+        print(f"{exc}; {results / 'README.md'} not written", flush=True)
 
 
 if __name__ == "__main__":

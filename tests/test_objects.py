@@ -17,17 +17,16 @@ from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
 LINEAR = EXPERIMENTS / "linear.yaml"
-SHAPES = {
-    **reproduce.OBJECT_SETS,
-    **{
-        f"random-{i}": ("object.shape=random_urdf", f"object.index={i}", f"object.scale={reproduce.RANDOM_SCALE}")
-        for i in reproduce.RANDOM_INDICES
-    },
-}
+SHAPES = reproduce.read_studies().objects  # the objects of the object studies: name → --set options
 
 
 def test_the_study_draws_its_random_objects_by_its_seed():
-    assert reproduce.random_indices() == reproduce.RANDOM_INDICES
+    """studies.yaml says its random_urdfs are 20 of the 1000 drawn by seed 18: draw them."""
+    drawn = sorted(int(i) for i in np.random.default_rng(18).choice(1000, 20, replace=False))
+    indices = [int(k.split()[1]) for k in SHAPES if k.startswith("random ")]
+    assert indices == drawn
+    study = next(s for s in reproduce.read_studies().studies if s.out == "objects/random-linear")
+    assert f"object.index={','.join(map(str, drawn))}" in study.grid
 
 
 @pytest.mark.parametrize("chunk", range(3))
@@ -51,7 +50,7 @@ def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
     from dgrasp.sim.world import World
     from tests.test_world_reuse import trajectory
 
-    spec = load_spec(LINEAR, ["path.speed=0.3", *reproduce.OBJECT_SETS["duck"]])
+    spec = load_spec(LINEAR, ["path.speed=0.3", *SHAPES["duck"]])
     with World(spec, start_offset=0.013) as used, World(spec, start_offset=-0.011) as new:
         trajectory(used, 600)
         used.restart(spec, start_offset=-0.011)
@@ -61,13 +60,13 @@ def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
 def test_the_world_grasps_the_cuboid_across_its_narrow_side():
     from dgrasp.sim.objects import object_grasp
 
-    grasp = object_grasp(load_spec(LINEAR, reproduce.OBJECT_SETS["cuboid"]))
+    grasp = object_grasp(load_spec(LINEAR, SHAPES["cuboid"]))
     assert isinstance(grasp, Grasp) and grasp.width == pytest.approx(0.03) and grasp.z == pytest.approx(0.025)
     assert abs(math.remainder(grasp.angle, math.pi)) < 1e-9
 
 
 def test_a_cuboid_on_the_belt_is_grasped_at_its_yaw():
-    spec = load_spec(LINEAR, ["path.speed=0.2", *reproduce.OBJECT_SETS["cuboid"]])
+    spec = load_spec(LINEAR, ["path.speed=0.2", *SHAPES["cuboid"]])
     row = run_trial(spec, 0)
     assert row.success, (row.failure_reason, row.detail)
     assert row.yaw_error < 3.0
@@ -79,7 +78,7 @@ def test_tracking_waits_for_the_pads_to_reach_a_waisted_objects_grip():
     touch it at its grip."""
     from dgrasp.sim.objects import object_grasp
 
-    spec = load_spec(LINEAR, ["path.speed=0.2", *SHAPES["random-209"], "controller.type=track"])
+    spec = load_spec(LINEAR, ["path.speed=0.2", *SHAPES["random 209"], "controller.type=track"])
     grasp = object_grasp(spec)
     assert grasp.grip < grasp.width - 0.03
     from dgrasp.controllers import make_controller

@@ -203,7 +203,7 @@ def test_the_runs_table_says_when_run_json_records_no_command(tmp_path):
     shutil.copytree(RESULTS / "camera-linear", tmp_path / "camera-linear")
     (tmp_path / "camera-linear" / "run.json").unlink()
     text = report.readme_text(catalog.find_sources([tmp_path / "camera-linear"]), tmp_path, tmp_path)
-    assert "| camera-linear | — | not recorded | panda | not recorded | not recorded | dgrasp's own |" in text
+    assert "| camera-linear | — | — | not recorded | panda | not recorded | not recorded | dgrasp's own |" in text
     n = _committed_trials("camera-linear")
     assert f"| camera-linear | camera-linear 0.3 m/s | {n} |" in text  # the grid key alone
 

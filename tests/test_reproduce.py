@@ -11,8 +11,11 @@ from dgrasp.runs import batch as evaluate
 CONTROLLERS = tuple(BUILTIN["controller"])
 
 
+FULL = reproduce.read_studies().of("full")
+
+
 def test_the_full_profile_is_the_headline_settings_for_every_controller():
-    studies = reproduce.full_studies()
+    studies = FULL
     assert {s.trials for s in studies} == {500}
     assert {(s.spec, s.sets) for s in studies} == {
         ("paper.yaml", ("path.speed=0.1",)),
@@ -31,14 +34,17 @@ def test_the_full_profile_is_the_headline_settings_for_every_controller():
 
 @pytest.mark.sim
 def test_every_headline_setting_comes_within_reach():
-    for study in reproduce.full_studies():
+    for study in FULL:
         evaluate.check_feasible(reproduce.study_points(study), workers=1)
 
 
 @pytest.mark.sim
 def test_reproduce_full_runs_its_studies_and_writes_the_readme(tmp_path):
     only = "full/linear-0.5,full/paper"  # the cheapest two: the circle estimates ω at every few observations
-    assert reproduce.main(["--full", "--trials", "1", "--only", only, "--workers", "1", "--out", str(tmp_path)]) == 0
+    assert (
+        reproduce.main(["--tier", "full", "--trials", "1", "--only", only, "--workers", "1", "--out", str(tmp_path)])
+        == 0
+    )
     for out in only.split(","):
         summary = pd.read_csv(tmp_path / out / "summary.csv")
         assert len(summary) == len(CONTROLLERS) and (summary["trials"] == 1).all()
@@ -85,7 +91,8 @@ def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeyp
     from dgrasp.render import pictures
 
     monkeypatch.setattr(pictures, "ANIMATIONS", ())  # the GIFs take seconds each; the scene and objects suffice
-    named = {"cuboid": reproduce.OBJECT_SETS["cuboid"], "duck": reproduce.OBJECT_SETS["duck"]}
+    objects = reproduce.read_studies().objects
+    named = {"cuboid": objects["cuboid"], "duck": objects["duck"]}
     lines = {n: pictures.draw_pictures(tmp_path / str(n), n, named) for n in (2, 1)}
     assert [line.replace(str(tmp_path / "2"), "DIR") for line in lines[2]] == [
         line.replace(str(tmp_path / "1"), "DIR") for line in lines[1]

@@ -1,5 +1,6 @@
-"""The studies of changing speeds (dgrasp/reproduce.py) and their figures: every setting validates, the grids are
-the ones the issue asks for, the controller is a grid key, and the success-vs-λ figure converts memory_s to λ."""
+"""The studies of experiments/studies.yaml and the figures of the changing-speed ones: every setting validates with
+enough trials to read a rate from, the tiers are what `make reproduce` promises, the forgetting grids are the ones
+asked for, and the success-vs-λ figure converts memory_s to λ."""
 
 import math
 
@@ -15,25 +16,56 @@ from dgrasp.runs import batch as evaluate
 from dgrasp.spec import load_spec
 from tests.conftest import EXPERIMENTS
 
-NEW = [s for s in reproduce.STUDIES if s.out.startswith(("forgetting/", "akinola/"))]
+PLAN = reproduce.read_studies()
+ALL = PLAN.studies
 
 
-@pytest.mark.parametrize("study", NEW, ids=[s.out for s in NEW])
-def test_every_setting_of_the_new_studies_validates_and_stays_a_cheap_screen(study):
+@pytest.mark.parametrize("study", ALL, ids=[s.out for s in ALL])
+def test_every_study_validates_and_runs_enough_trials_to_read_a_rate_from(study):
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
     points = evaluate.grid_points(spec, study.grid)
-    assert len(points) >= 2 and study.trials == reproduce.SCREEN_TRIALS
-    assert len({p.spec.controller.type for p in points}) == (2 if study.out.startswith("akinola/") else 1)
+    assert points and study.trials >= 25 and study.tier in ("paper", "all", "full")
+
+
+def test_each_study_has_its_own_folder_and_the_tiers_are_what_the_makefile_promises():
+    outs = [s.out for s in ALL]
+    assert len(outs) == len(set(outs))
+    assert {s.out for s in PLAN.of("paper")} == {
+        "paper",
+        "fetch-paper",
+        "headline/linear-0.5",
+        "headline/circular-0.3",
+        "headline/sinusoidal-0.3",
+        "headline/static",
+        "headline/linear-1.0",
+    }
+    assert set(PLAN.of("paper")) < set(PLAN.of("all")) and not set(PLAN.of("full")) & set(PLAN.of("all"))
+    assert {s.trials for s in PLAN.of("full")} == {500} and all(s.out.startswith("full/") for s in PLAN.of("full"))
+
+
+def test_a_study_with_an_unknown_key_or_too_few_trials_is_refused_naming_the_file_and_the_entry(tmp_path):
+    from dgrasp.errors import InputError
+
+    text = reproduce.STUDIES_FILE.read_text()
+    bad = tmp_path / "studies.yaml"
+    bad.write_text(text.replace("{out: paper, spec: paper.yaml,", "{out: paper, spec: paper.yaml, trails: 3,", 1))
+    with pytest.raises(InputError, match=r"studies\[0\]: expected a mapping of .*; got \['trails'\]"):
+        reproduce.read_studies(bad)
+    bad.write_text(text.replace("trials: 25, tier: paper}", "trials: 3, tier: paper}", 1))
+    with pytest.raises(InputError, match=r"studies\[0\] \(paper\): tier 'paper', trials 3"):
+        reproduce.read_studies(bad)
 
 
 def test_the_forgetting_study_covers_every_profile_memory_and_detector_for_both_controllers():
-    studies = {s.out: s for s in NEW if s.out.startswith("forgetting/")}
+    studies = {s.out: s for s in ALL if s.out.startswith("forgetting/")}
+    detector = "predictor.detector=off,cusum"
     for name in ("constant", "step-up", "step-down", "segments", "random"):
-        assert reproduce.LAMBDAS in studies[f"forgetting/{name}/lam"].grid
-        assert reproduce.MEMORIES in studies[f"forgetting/{name}/memory"].grid
-        assert all(reproduce.DETECTOR in studies[f"forgetting/{name}/{k}"].grid for k in ("lam", "memory", "track"))
+        assert "predictor.lam=1.0,0.995,0.98,0.95" in studies[f"forgetting/{name}/lam"].grid
+        assert "predictor.memory_s=0.5,1,2" in studies[f"forgetting/{name}/memory"].grid
+        assert all(detector in studies[f"forgetting/{name}/{k}"].grid for k in ("lam", "memory", "track"))
         assert "controller.type=track" in studies[f"forgetting/{name}/track"].sets
-    down = load_spec(EXPERIMENTS / "profiles.yaml", reproduce.PROFILE_STUDIES["step-down"][1])
+    step_down = studies["forgetting/step-down/lam"]
+    down = load_spec(EXPERIMENTS / step_down.spec, step_down.sets)
     assert (down.path.speed, down.path.profile.to, down.path.profile.at) == (0.3, 0.1, (0.3, 1.5))
 
 

@@ -73,23 +73,20 @@ def evaluate(a: EvaluateArgs) -> int:
     s = load(a.spec, a.sets)
     out_dir = preflight.out_path(a.out) or default_out_dir(s, "evaluate")
     preflight.use_cache(a.cache)
-    preflight.check_scheduler(a.backend, a.scheduler)
     points = engine.grid_points(s, a.grid)
     trials = a.trials or s.evaluate.trials
     opts = engine.BatchOptions(trials, a.workers, a.backend, a.scheduler, a.resume, a.force, tuple(sys.argv))
     source = str(a.spec) if not a.sets else f"{a.spec} (with --set)"
-    prepared = engine.check_inputs(points, out_dir, opts, source)
-    engine.check_feasible(points, a.workers, source)
-    for warning in engine.convergence_warnings(points):
+    batch = engine.plan(s, points, out_dir, opts, source)
+    for warning in batch.warnings:
         typer.echo(warning, err=True)
     if a.dry_run:
         workers = a.workers or runner.default_workers()
+        prepared = batch.prepared
         text = validate.dry_run_text(points, trials, out_dir, workers, len(prepared.records), prepared.notes)
         typer.echo(text)
         return 0
-    result = engine.run_to_folder(
-        s, points, out_dir, trials, a.workers, a.backend, a.scheduler, a.resume, sys.argv, force=a.force
-    )
+    result = engine.run(batch)
     if result.interrupted:
         typer.echo(f"interrupted; finished trials are kept. Resume with:\n  {result.resume_command}", err=True)
         return 130

@@ -109,6 +109,7 @@ def runs_table(sources: Sequence[Source]) -> str:
         rows.append(
             (
                 s.label,
+                s.run.tier or NO_DATA,
                 s.run.command or NO_DATA,
                 f"`{s.run.base_spec}`" if recorded else "not recorded",
                 str(robot),
@@ -117,14 +118,16 @@ def runs_table(sources: Sequence[Source]) -> str:
                 run_geometry(s),
             )
         )
-    return markdown_table(("run", "command", "base spec", "robot", "--set", "--grid", "geometry"), rows)
+    return markdown_table(("run", "tier", "command", "base spec", "robot", "--set", "--grid", "geometry"), rows)
 
 
 def runs_section(sources: Sequence[Source]) -> str:
     return "\n\n".join(
         [
             "## Runs",
-            "Each run folder, the command that made it (run.json) and its geometry (spec.yaml). A setting's label "
+            "Each run folder, the `reproduce` tier and the command that made it (run.json: `make reproduce` runs "
+            "tier paper, `make reproduce-all` tiers paper and all, `make reproduce-full` tier full; — made by hand "
+            "or before tiers were recorded) and its geometry (spec.yaml). A setting's label "
             "names its run and every spec key that differs from the run's base spec: its grid keys, then its --set "
             "options (path type and speed are named in words). `not recorded`: run.json names no spec file, so "
             "only the grid keys are known.",

@@ -33,13 +33,16 @@ from dgrasp.spec.grid import GridPoint, grid_points, spec_hash
 from dgrasp.tpose import cache
 
 __all__ = [
+    "Batch",
+    "BatchOptions",
     "EvalResult",
     "GridPoint",
     "check_feasible",
     "examples_frame",
     "grid_points",
+    "plan",
+    "run",
     "run_batch",
-    "run_to_folder",
     "summary_frame",
     "summary_text",
     "trials_frame",
@@ -174,7 +177,30 @@ class BatchOptions:
     scheduler: str | None = None
     resume: bool = False
     force: bool = False
-    argv: tuple[str, ...] = ()
+    argv: tuple[str, ...] = ()  # the command line run.json records
+    tier: str | None = None  # the `reproduce` tier that ran the batch (run.json); None for a user's run
+
+
+@dataclass(frozen=True)
+class Batch:
+    """A batch that passed every check (`plan`): what `run` runs, and what the checks found on the way."""
+
+    spec: ExperimentSpec
+    points: tuple[GridPoint, ...]
+    out_dir: Path
+    opts: BatchOptions
+    prepared: journal.Prepared  # what the folder's journal keeps, as the checks saw it
+    warnings: tuple[str, ...] = ()  # settings whose predictor may never converge
+
+
+def plan(
+    spec: ExperimentSpec, points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions, source: str = "spec"
+) -> Batch:
+    """Validate a batch, each check once and nothing written: inputs, folder, scheduler, tables, reach."""
+    out_dir = Path(out_dir)
+    prepared = check_inputs(points, out_dir, opts, source)
+    check_feasible(points, opts.workers, source)
+    return Batch(spec, tuple(points), out_dir, opts, prepared, tuple(convergence_warnings(points)))
 
 
 def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions, source: str = "spec"):
@@ -192,29 +218,16 @@ def check_inputs(points: Sequence[GridPoint], out_dir: Path, opts: BatchOptions,
     return journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force, write=False)
 
 
-def run_to_folder(
-    spec: ExperimentSpec,
-    points: Sequence[GridPoint],
-    out_dir: Path,
-    trials: int,
-    workers: int | None = None,
-    backend: str = "local",
-    scheduler: str | None = None,
-    resume: bool = False,
-    argv: Sequence[str] = (),
-    force: bool = False,
-) -> EvalResult:
-    """The `evaluate` command: check, then run the batch into DIR (trials.jsonl, trials.csv, summary.csv,
-    examples.csv, spec.yaml, run.json). Raises InputError/SpecError (nothing written) for bad input."""
-    out_dir = Path(out_dir)
-    opts = BatchOptions(trials, workers, backend, scheduler, resume, force, tuple(argv))
-    check_inputs(points, out_dir, opts)
-    cache.prepare_tables([p.spec for p in points], workers)
-    with locked_run(out_dir, argv), runner.sigterm_as_interrupt():
-        prepared = journal.prepare(out_dir, {p.config_hash for p in points}, trials, resume, force)
+def run(batch: Batch) -> EvalResult:
+    """Run a planned batch into its folder (trials.jsonl, trials.csv, summary.csv, examples.csv, spec.yaml,
+    run.json): build the t_pose tables it lacks, take the folder, and decide under its lock what the journal keeps."""
+    opts, out_dir, points = batch.opts, batch.out_dir, batch.points
+    cache.prepare_tables([p.spec for p in points], opts.workers)
+    with locked_run(out_dir, opts.argv), runner.sigterm_as_interrupt():
+        prepared = journal.prepare(out_dir, {p.config_hash for p in points}, opts.trials, opts.resume, opts.force)
         for text in prepared.notes:
             note(text)
-        return _run_locked(spec, points, out_dir, opts, prepared.records)
+        return _run_locked(batch.spec, points, out_dir, opts, prepared.records)
 
 
 @dataclass
@@ -252,6 +265,8 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     grid = [p.values for p in points] if points[0].values else []
     run.info.update(trials=opts.trials, points=len(points), grid=grid, spec_hash=spec_hash(resolved))
     run.info.update(settings=[p.config_hash for p in points], resumed=len(previous))
+    if opts.tier is not None:
+        run.info.update(tier=opts.tier)
     tables = _Tables(points, out_dir, list(previous))
     tables.refresh(force=True)
     done = {f"{r['config']}:{r['trial']}" for r in previous}

@@ -16,9 +16,11 @@ from dgrasp.tpose import sweep
 from dgrasp.trial import trace
 
 
-def sweep_to_folder(spec: ExperimentSpec, ys: np.ndarray, out_dir: Path, workers: int | None = None) -> pd.DataFrame:
+def sweep_to_folder(
+    spec: ExperimentSpec, ys: np.ndarray, out_dir: Path, workers: int | None = None, tier: str | None = None
+) -> pd.DataFrame:
     """The `sweep-tpose` command: measure t_pose at each y (m) and write tpose.csv, tpose.json, spec.yaml and
-    run.json."""
+    run.json (with the `reproduce` tier that ran it, if one did)."""
     run = RunFolder(out_dir, "sweep-tpose", spec).start()
     try:
         with rich_progress("t_pose sweep", len(ys)) as progress:
@@ -28,7 +30,7 @@ def sweep_to_folder(spec: ExperimentSpec, ys: np.ndarray, out_dir: Path, workers
     except BaseException as exc:
         run.finish("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=repr(exc))
         raise
-    run.finish("ok", points=len(frame))
+    run.finish("ok", points=len(frame), **({"tier": tier} if tier else {}))
     return frame
 
 

@@ -32,13 +32,15 @@ class RunInfo:
     """What run.json says about how a run was made: the command, the base spec file and its --set/--grid options.
 
     `base_spec` is the spec file named on the command line (None when run.json records none); `sets` the
-    `--set KEY=VALUE` pairs as typed; `grids` the `--grid KEY=V1,V2` texts.
+    `--set KEY=VALUE` pairs as typed; `grids` the `--grid KEY=V1,V2` texts; `tier` the `reproduce` tier that made
+    the run (None for a run made by hand).
     """
 
     command: str | None = None
     base_spec: str | None = None
     sets: tuple[tuple[str, str], ...] = ()
     grids: tuple[str, ...] = ()
+    tier: str | None = None
 
     @property
     def recorded(self) -> bool:
@@ -145,7 +147,8 @@ def read_run_info(folder: Path) -> RunInfo:
         return RunInfo()
     argv = data.get("argv")
     info = parse_argv(argv) if isinstance(argv, list) else RunInfo()
-    command = data.get("command")
+    command, tier = data.get("command"), data.get("tier")
+    info = replace(info, tier=str(tier)) if tier else info
     return replace(info, command=str(command)) if command else info
 
 
