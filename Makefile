@@ -53,8 +53,8 @@ reproduce-full: $(STAMP) ## The headline settings, 500 trials per controller, on
 bench: $(STAMP) ## Benchmarks: print a table and write bench.csv
 	$(BIN)/python -m bench
 
-docs: $(STAMP) ## Regenerate the README's generated blocks (spec reference, failure reasons) from the code
-	$(BIN)/python -m dgrasp.cli.docs README.md
+docs: $(STAMP) ## Regenerate the generated blocks of README.md and docs/spec.md from the code
+	$(BIN)/python -m dgrasp.cli.docs
 
 clean: ## Remove the venv, caches and scratch outputs (keeps committed results/)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build *.egg-info bench.csv

@@ -11,7 +11,7 @@ from dgrasp.planning import otg
 from dgrasp.planning.plans import down_quaternion
 from dgrasp.planning.rates import least_peak_velocity, limited, peak_ratio
 
-V_TOL, A_TOL = 1.02, 1.15  # measured joints against the datasheet: see the README's note on the peak ratios
+V_TOL, A_TOL = 1.02, 1.15  # measured joints against the datasheet: see docs/track.md on the peak ratios
 
 
 def test_object_motion_of_a_circle_is_exact():

@@ -29,7 +29,7 @@ app = typer.Typer(
 
 CORES = default_workers()
 SpecArg = Annotated[
-    Path, typer.Argument(metavar="SPEC", help="Experiment spec (YAML); see README for every key.", show_default=False)
+    Path, typer.Argument(metavar="SPEC", help="Experiment spec (YAML); docs/spec.md has every key.", show_default=False)
 ]
 SetOpt = Annotated[
     list[str] | None,

@@ -1,6 +1,6 @@
 """The spec reference: every key with its default, what it allows and what it means, as a markdown table.
 
-README.md embeds the table between markers; `make docs` regenerates it and a test keeps the two equal.
+docs/spec.md embeds the table between markers; `make docs` regenerates it and a test keeps the two equal.
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def _tagged_rows(prefix: str, models: dict, skip: tuple[str, ...] = ()) -> list[
 
 
 def reference_markdown() -> str:
-    """The spec reference as a markdown table (README.md embeds it; a test keeps the two equal)."""
+    """The spec reference as a markdown table (docs/spec.md embeds it; a test keeps the two equal)."""
     lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
     for row in reference():
         key = f"`{row['key']}`"

@@ -79,7 +79,7 @@ def objects_section(sources: Sequence[Source], picture: str | None = None) -> st
     lines = [head, "|---|---|---|---|---|---|---|---|"] + ["| " + " | ".join(map(str, r)) + " |" for r in rows]
     intro = (
         "Objects other than the cube (the cube's settings are above): the grasp is synthesised from each object's "
-        "collision shape (README: Objects); `ungraspable` objects are refused before their trials. The yaw error "
+        "collision shape (docs/objects.md); `ungraspable` objects are refused before their trials. The yaw error "
         "is the gripper's yaw off the one the grasp needs at the close, modulo a half turn."
     )
     parts = ["## Objects", intro, "\n".join(lines)]
