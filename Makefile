@@ -4,6 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DGRASP := $(BIN)/dgrasp
+NO_PYBULLET := tests/no_pybullet  # its sitecustomize.py makes `import pybullet` fail in every process
 # Worker processes of `make reproduce`: every core by default, one thread each (OPENBLAS/OMP below).
 WORKERS ?= $(shell nproc 2>/dev/null || echo 1)
 BACKEND ?= local
@@ -27,11 +28,12 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP) ## Create .venv and install dgrasp with its dev tools (skipped when up to date)
 
-test: $(STAMP) ## Run the whole test suite (unit + headless simulation)
-	$(BIN)/python -m pytest
+test: $(STAMP) ## Run the whole test suite: the tests that need no simulator (pybullet blocked), then the simulation
+	PYTHONPATH=$(NO_PYBULLET) $(BIN)/python -m pytest -m "not sim"
+	$(BIN)/python -m pytest -m sim
 
-test-fast: $(STAMP) ## Run only the tests that need no simulator
-	$(BIN)/python -m pytest -m "not sim"
+test-fast: $(STAMP) ## Run only the tests that need no simulator, with pybullet blocked from import
+	PYTHONPATH=$(NO_PYBULLET) $(BIN)/python -m pytest -m "not sim"
 
 lint: $(STAMP) ## ruff check and format check
 	$(BIN)/ruff check .

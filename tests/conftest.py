@@ -39,3 +39,18 @@ def _isolated_cache(tmp_path_factory):
         os.environ.pop("DGRASP_CACHE", None)
     else:
         os.environ["DGRASP_CACHE"] = old
+
+
+def _pybullet_blocked() -> bool:
+    """Whether this run blocks pybullet (tests/no_pybullet/sitecustomize.py on PYTHONPATH: `make test-fast`)."""
+    import sys
+
+    return any(type(finder).__name__ == "NoPyBullet" for finder in sys.meta_path)
+
+
+def pytest_ignore_collect(collection_path, config):
+    """With pybullet blocked, a test module that is all simulation (`pytestmark = pytest.mark.sim`) is not even
+    imported: its imports need the simulator. Any other module must import and run without it."""
+    if collection_path.suffix == ".py" and collection_path.name.startswith("test_") and _pybullet_blocked():
+        return "pytestmark = pytest.mark.sim" in collection_path.read_text()
+    return None

@@ -36,6 +36,8 @@ SETTINGS = {
     "camera-linear-0.1": ("linear.yaml", ["path.speed=0.1", "observer.type=camera", "observer.noise_std=0"]),
     "paper-panda": ("paper.yaml", []),
     "paper-fetch": ("paper.yaml", ["robot=fetch"]),
+    "linear-0.3-track": ("linear.yaml", ["path.speed=0.3", "controller.type=track"]),
+    "akinola": ("akinola.yaml", []),  # a belt posed per trial: the t_pose plane
 }
 
 

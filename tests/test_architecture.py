@@ -204,3 +204,21 @@ def test_the_pure_core_imports_without_pybullet(module):
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_the_fast_tests_run_with_pybullet_blocked_in_every_process():
+    """`make test-fast` (and the first half of `make test`) puts tests/no_pybullet on PYTHONPATH: pybullet then
+    fails to import in that process and in every worker it starts."""
+    makefile = (ROOT / "Makefile").read_text()
+    fast = re.search(r"^test-fast:.*\n((?:\t.*\n)+)", makefile, re.M).group(1)
+    assert 'PYTHONPATH=$(NO_PYBULLET) $(BIN)/python -m pytest -m "not sim"' in fast
+    assert re.search(r"^NO_PYBULLET := tests/no_pybullet\b", makefile, re.M)
+    env = {"PYTHONPATH": str(ROOT / "tests" / "no_pybullet"), "PATH": "/usr/bin:/bin"}
+    code = "import subprocess, sys; import dgrasp.spec; " + (
+        "r = subprocess.run([sys.executable, '-c', 'import pybullet_data'], capture_output=True, text=True); "
+        "print(r.returncode, 'blocked' in r.stderr)"
+    )
+    blocked = subprocess.run([sys.executable, "-c", "import pybullet"], env=env, capture_output=True, text=True)
+    assert blocked.returncode == 1 and "pybullet is blocked" in blocked.stderr
+    child = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=ROOT)
+    assert child.stdout.split() == ["1", "True"], child.stderr

@@ -86,6 +86,7 @@ def test_measured_costs_lists_each_run_folder_in_the_order_it_ran(tmp_path):
     ]
 
 
+@pytest.mark.sim
 def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeypatch):
     """Two forked workers first (nothing cached in this process yet), then one: the same files and lines."""
     from dgrasp.render import pictures

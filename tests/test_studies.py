@@ -20,7 +20,16 @@ PLAN = reproduce.read_studies()
 ALL = PLAN.studies
 
 
-@pytest.mark.parametrize("study", ALL, ids=[s.out for s in ALL])
+def _needs_pybullet_data(study) -> bool:
+    """A mesh or random_urdf object is found in pybullet_data's folder."""
+    return any(s in ("object.shape=mesh", "object.shape=random_urdf") for s in study.sets)
+
+
+@pytest.mark.parametrize(
+    "study",
+    [pytest.param(s, marks=[pytest.mark.sim] if _needs_pybullet_data(s) else []) for s in ALL],
+    ids=[s.out for s in ALL],
+)
 def test_every_study_validates_and_runs_enough_trials_to_read_a_rate_from(study):
     spec = load_spec(EXPERIMENTS / study.spec, study.sets)
     points = evaluate.grid_points(spec, study.grid)

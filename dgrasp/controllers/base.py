@@ -37,6 +37,10 @@ class Phase(str, Enum):
 
 
 WATCHING = (Phase.RAMP, Phase.OBSERVING, Phase.THINKING)  # the arm is parked: the robot only watches
+EPS = 1e-9  # s: a wait "until T" ends at the first step at or after T − EPS
+SETTLE = 0.1  # s after the fingers reach the object (its width, or its grip) for them to squeeze, before the lift
+LIFT_HOLD = 0.3  # s held at lift height before the grasp is judged
+NAN = float("nan")
 
 
 class Robot(Protocol):
@@ -98,6 +102,31 @@ class Lifted:
 
 
 Decision = Committed | Closed | Settled | Lifted
+
+
+@dataclass(frozen=True)
+class ControllerReport:
+    """A controller's own columns of trials.csv (composed into dgrasp.trial.recorder.TrialResult): the meeting it
+    chose, what its planning cost and counted, and its predictor's state. Times are sim seconds from the first
+    observation; positions (m) in the table frame; omega in rad/s."""
+
+    t_intercept: float = NAN  # the chosen meeting time
+    intercept_x: float = NAN
+    intercept_y: float = NAN
+    plan_wall_s: float = 0.0  # wall seconds the planner took (not charged: the ledger charges the modelled cost)
+    observations: int = 0
+    t_converged: float = NAN  # when the predictor first converged
+    plans: int = 0  # planning passes
+    ik_candidates: int = 0  # candidates weighed in all passes
+    ik_feasible: int = 0  # of which reachable in time
+    t_pose_planned: float = NAN  # the chosen candidate's move time
+    t_arrival_planned: float = NAN  # when the object was planned to arrive
+    t_arrival_refined: float = NAN  # the arrival as refined while waiting
+    corrections: int = 0  # refinements of the waiting pose
+    replans: int = 0  # commitments after the first
+    omega: float = NAN  # the predictor's ω
+    t_change_detected: float = NAN  # the change detector's first alarm
+    detections: int = 0  # its alarms
 
 
 @dataclass
@@ -194,9 +223,67 @@ class Controller(ABC):
         """Why the object got away before the controller committed (used when the trial ends that way)."""
         return Failure.NOT_ATTEMPTED
 
-    def metrics(self) -> dict:
-        """The controller's own columns of trials.csv (see dgrasp.trial.recorder.TrialResult)."""
-        return {}
+    def metrics(self) -> ControllerReport:
+        """The controller's own columns of trials.csv."""
+        return ControllerReport()
+
+
+class PhaseController(Controller):
+    """A controller that predicts the path and runs a phase machine: `handlers()` maps each Phase to a function of
+    (sim time t, the commands to send) that returns True when the world must step, False to run the next phase at
+    once. It owns the counts every such controller reports (`controller_report`)."""
+
+    def __init__(self, spec, predictor):
+        super().__init__(spec)
+        self.predictor = predictor  # a RobotFrame around a PathPredictor
+        self.t_converged = NAN
+        self.plans = self.candidates = self.feasible = self.replans = 0
+        self.plan_wall = 0.0
+        self._handlers = self.handlers()
+
+    @abstractmethod
+    def handlers(self) -> dict[Phase, Callable[[float, list], bool]]:
+        """The handler of each phase the controller passes through."""
+
+    def observe(self, step: StepResult) -> None:
+        self.observe_path(step)
+
+    def act(self, step: StepResult) -> Command | Sequence[Command] | None:
+        """Run the phase machine at the step's time until a phase needs the world to move on."""
+        out: list = []
+        handlers = self._handlers
+        while self.outcome is None and not handlers[self.phase](step.t, out):
+            pass
+        return tuple(out) or None
+
+    def converged_at(self, t: float) -> None:
+        """Note the predictor's first convergence (sim s)."""
+        if math.isnan(self.t_converged):
+            self.t_converged = t
+
+    def count_plan(self, candidates: Sequence, wall_s: float) -> None:
+        """Count a planning pass: its candidates (each with `feasible`) and its wall time (s)."""
+        self.plans += 1
+        self.candidates += len(candidates)
+        self.feasible += sum(c.feasible for c in candidates)
+        self.plan_wall += wall_s
+
+    def controller_report(self, **decision: float) -> ControllerReport:
+        """The counts and the predictor's state, with the controller's own `decision` fields."""
+        p = self.predictor
+        return ControllerReport(
+            plan_wall_s=self.plan_wall,
+            observations=p.n,
+            t_converged=float(self.t_converged),
+            plans=self.plans,
+            ik_candidates=self.candidates,
+            ik_feasible=self.feasible,
+            replans=self.replans,
+            omega=float(p.omega) if p.omega is not None else NAN,
+            t_change_detected=p.detector.first if p.detector is not None else NAN,
+            detections=len(p.detections),
+            **decision,
+        )
 
     def view(self) -> TrialView:
         return TrialView(self.phase.value)

@@ -1,6 +1,6 @@
 """Where the grasp frame should be while a controller moves with the object (pure numpy).
 
-The object's state comes from the latest prediction (position, velocity and heading by central differences); the
+The object's state comes from the latest prediction (dgrasp.predict.derivatives.object_motion); the
 grasp frame follows it at a height schedule (meet high, descend, hold at the grasp height, lift), and after the
 grasp it carries the object's velocity on while braking to rest. Frames: the table frame, z up; yaw of the grasp
 frame's x axis (rad), the fingers closing across it.
@@ -9,12 +9,10 @@ frame's x axis (rad), the fingers closing across it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-DIFF_DT = 0.01  # s: the central difference of the prediction
 SYMMETRY = math.pi / 2  # the cube looks the same every quarter turn: any of heading + k·π/2 grasps it
 
 
@@ -26,34 +24,6 @@ class Target:
     velocity: np.ndarray
     yaw: float
     yaw_rate: float
-
-
-@dataclass(frozen=True)
-class ObjectMotion:
-    """The predicted object at time t: (x, y) (m), velocity (m/s), heading (rad) and its rate (rad/s)."""
-
-    xy: np.ndarray
-    velocity: np.ndarray
-    heading: float
-    heading_rate: float
-
-
-def object_motion(predict: Callable[[np.ndarray], np.ndarray], t: float, headings=None) -> ObjectMotion:
-    """The predicted object's state at trial time t (s), from `predict(ts) -> (N, 2)`; the heading and its rate
-    from `headings(ts)` when given (a RobotFrame's: the object's own heading, not that of its motion relative to a
-    moving base), else from the predicted motion."""
-    ts = np.array([t - DIFF_DT, t, t + DIFF_DT])
-    p = np.asarray(predict(ts), dtype=float)
-    velocity = (p[2] - p[0]) / (2 * DIFF_DT)
-    if headings is not None:
-        h = np.asarray(headings(ts), dtype=float)
-        rate = math.remainder(float(h[2] - h[0]), 2 * math.pi) / (2 * DIFF_DT)
-        return ObjectMotion(p[1], velocity, float(h[1]), rate)
-    v0, v1 = (p[1] - p[0]) / DIFF_DT, (p[2] - p[1]) / DIFF_DT
-    h0, h1 = math.atan2(v0[1], v0[0]), math.atan2(v1[1], v1[0])
-    rate = math.remainder(h1 - h0, 2 * math.pi) / DIFF_DT if min(np.hypot(*v0), np.hypot(*v1)) > 1e-6 else 0.0
-    heading = math.atan2(velocity[1], velocity[0]) if np.hypot(*velocity) > 1e-6 else 0.0
-    return ObjectMotion(p[1], velocity, heading, rate)
 
 
 def grasp_yaw(quaternion) -> float:

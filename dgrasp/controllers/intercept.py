@@ -17,8 +17,20 @@ import math
 
 import numpy as np
 
-from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
-from dgrasp.controllers.grasp_frame import SYMMETRY, object_motion
+from dgrasp.controllers.base import (
+    EPS,
+    LIFT_HOLD,
+    SETTLE,
+    Closed,
+    Committed,
+    ControllerReport,
+    Lifted,
+    Phase,
+    PhaseController,
+    Settled,
+    TrialView,
+)
+from dgrasp.controllers.grasp_frame import SYMMETRY
 from dgrasp.controllers.interface import FollowTrajectory, Perceive, SetGripper, StepResult
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
@@ -28,41 +40,35 @@ from dgrasp.planning.interception import InterceptPlan, InterceptPlanner
 from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.planning.trapezoid import gripper_close_time
 from dgrasp.predict.configure import predictor_for
+from dgrasp.predict.derivatives import headings, object_motion, speed
 from dgrasp.predict.frame import in_robot_frame
-from dgrasp.predict.yaw import headings
 
-LIFT_HOLD = 0.3  # hold after the lift before judging (s)
-CLOSE_SETTLE = 0.1  # extra time after t_gripper for the fingers to squeeze (s)
-EPS = 1e-9  # s: a wait "until T" ends at the first step at or after T − EPS
 CHECK_STD = 0.01  # m: a committed plan is judged broken only by a prediction this certain at the arrival
 LATE_CLOSE = 0.05  # s: closing this much later than the object's arrival needs may still catch it
 
 
-class InterceptController(Controller):
+class InterceptController(PhaseController):
     """The paper's pipeline (Algorithm 4) with dgrasp's arrival refinement; phases are `Phase` members."""
 
     def __init__(self, spec):
-        super().__init__(spec)
-        self.predictor = in_robot_frame(predictor_for(spec), spec)
+        super().__init__(spec, in_robot_frame(predictor_for(spec), spec))
         self.plan: InterceptPlan | None = None  # committed
         self.pending: InterceptPlan | None = None  # planned, being thought about
         self.observed = 0
         self.until = -np.inf
         self.stage = ""
         self.motion_end = -np.inf
-        self.t_converged = np.nan
         self.last_reason = ""
-        self.plans = self.candidates = self.feasible = 0
-        self.plan_wall = 0.0
         self.refiner: ArrivalRefiner | None = None
         self.schedule: CloseSchedule | None = None  # when to close, from entering WAITING
         self.lift = None
-        self.replans = 0  # commitments after the first
         self.replan_due = ""  # why the committed plan no longer holds ("": it does)
         self.start_q = None  # joints a re-plan starts from (None: the pre-grasp pose)
         self.checked = -1  # observations when the plan was last checked
         self._converged_at = (-1, False)  # (predictor.n, predictor.converged()) of the last test
-        self._handlers = {
+
+    def handlers(self):
+        return {
             Phase.RAMP: self._ramp,
             Phase.OBSERVING: self._observing,
             Phase.THINKING: self._thinking,
@@ -83,17 +89,6 @@ class InterceptController(Controller):
         self.planner = self._planner(robot)
         return self.act(first)
 
-    def observe(self, step: StepResult) -> None:
-        self.observe_path(step)
-
-    def act(self, step: StepResult):
-        """Run the state machine at the step's time until a state needs the world to move on."""
-        out: list = []
-        handlers = self._handlers
-        while self.outcome is None and not handlers[self.phase](step.t, out):
-            pass
-        return tuple(out) or None
-
     @property
     def committed(self) -> bool:
         """A plan is being carried out (not while the arm holds to re-plan)."""
@@ -113,30 +108,18 @@ class InterceptController(Controller):
             return TrialView(self.phase.value)
         return TrialView(self.phase.value, self.plan.chosen.xy, self.plan.predicted)
 
-    def metrics(self) -> dict:
-        c = self.plan.chosen if self.plan is not None else None
-        nan = float("nan")
-        omega = self.predictor.omega
+    def metrics(self) -> ControllerReport:
         refiner = self.refiner
-        return {
-            "t_intercept": c.t if c else nan,
-            "intercept_x": self.predictor.to_world(c.xy, c.t)[0] if c else nan,
-            "intercept_y": self.predictor.to_world(c.xy, c.t)[1] if c else nan,
-            "plan_wall_s": self.plan_wall,
-            "observations": self.predictor.n,
-            "t_converged": float(self.t_converged),
-            "plans": self.plans,
-            "ik_candidates": self.candidates,
-            "ik_feasible": self.feasible,
-            "t_pose_planned": c.t_pose if c else nan,
-            "t_arrival_planned": c.t if c else nan,
-            "t_arrival_refined": refiner.t_arrival_refined if refiner else nan,
-            "corrections": refiner.corrections if refiner else 0,
-            "omega": float(omega) if omega is not None else nan,
-            "t_change_detected": self.predictor.detector.first if self.predictor.detector is not None else nan,
-            "detections": len(self.predictor.detections),
-            "replans": self.replans,
-        }
+        refined = (
+            {"t_arrival_refined": refiner.t_arrival_refined, "corrections": refiner.corrections} if refiner else {}
+        )
+        c = self.plan.chosen if self.plan is not None else None
+        if c is None:
+            return self.controller_report(**refined)
+        x, y = self.predictor.to_world(c.xy, c.t)
+        return self.controller_report(
+            t_intercept=c.t, intercept_x=x, intercept_y=y, t_pose_planned=c.t_pose, t_arrival_planned=c.t, **refined
+        )
 
     # -- phases: each returns True when the world must step, False to run the next phase now ----------------
 
@@ -165,14 +148,10 @@ class InterceptController(Controller):
                 self.finish(self.gave_up(), self.last_reason or "no intercept within the planning horizon")
             return True
         self.observed = p.n
-        if np.isnan(self.t_converged):
-            self.t_converged = t
+        self.converged_at(t)
         self.planner.yaw_offset = self.yaw_offset(p.predict)
         plan = self.planner.plan(t, p.predict)
-        self.plans += 1
-        self.candidates += len(plan.candidates)
-        self.feasible += sum(c.feasible for c in plan.candidates)
-        self.plan_wall += plan.wall_s
+        self.count_plan(plan.candidates, plan.wall_s)
         self.last_reason = plan.reason
         self.pending, self.until, self.phase = plan, t + plan.compute_s, Phase.THINKING
         return False
@@ -232,9 +211,8 @@ class InterceptController(Controller):
             return CloseSchedule(self.t_gripper - turning_lag(self.grasp.width, g.velocity, turn), self.t_gripper)
         if not self.grasp.sweep:
             return CloseSchedule(self.t_gripper, self.t_gripper)
-        ts = np.array([t_arrive - 0.01, t_arrive + 0.01])
-        speed = float(np.linalg.norm(np.diff(self.predictor.predict(ts), axis=0)) / 0.02)
-        schedule = close_schedule(self.grasp.sweep, speed, self._leading(), g.max_opening, g.velocity)
+        passing = speed(self.predictor.predict, t_arrive)
+        schedule = close_schedule(self.grasp.sweep, passing, self._leading(), g.max_opening, g.velocity)
         width = gripper_close_time(g.max_opening, self.grasp.width, g.velocity)
         return schedule or CloseSchedule(width, width)
 
@@ -321,7 +299,7 @@ class InterceptController(Controller):
         grasp = self.plan.payload
         if self.stage == "squeeze":
             self.report(Closed(np.asarray(self.refiner.point, dtype=float), self.plan.chosen.heading))
-            self.stage, self.until = "settle", t + CLOSE_SETTLE
+            self.stage, self.until = "settle", t + SETTLE
             return False
         if self.stage == "settle":
             self.report(Settled())  # the recorder ends the trial here if the object is not between the fingers

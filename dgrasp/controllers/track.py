@@ -15,7 +15,19 @@ import math
 import numpy as np
 
 from dgrasp.controllers.approach import Servo
-from dgrasp.controllers.base import Closed, Committed, Controller, Lifted, Phase, Settled, TrialView
+from dgrasp.controllers.base import (
+    EPS,
+    LIFT_HOLD,
+    SETTLE,
+    Closed,
+    Committed,
+    ControllerReport,
+    Lifted,
+    Phase,
+    PhaseController,
+    Settled,
+    TrialView,
+)
 from dgrasp.controllers.grasp_frame import (
     SYMMETRY,
     Carry,
@@ -23,7 +35,6 @@ from dgrasp.controllers.grasp_frame import (
     Target,
     grasp_yaw,
     nearest_equivalent,
-    object_motion,
 )
 from dgrasp.controllers.interface import FollowTrajectory, GraspVelocity, Perceive, SetGripper, StepResult
 from dgrasp.failures import Failure
@@ -31,11 +42,9 @@ from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.change import make_detector
 from dgrasp.predict.configure import predictor_for
+from dgrasp.predict.derivatives import object_motion
 from dgrasp.predict.frame import in_robot_frame
 
-SETTLE = 0.1  # s after the fingers reach the object (its grip) before the lift
-LIFT_HOLD = 0.3  # s held at lift height before judging
-EPS = 1e-9
 MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision
 FOLLOWABLE = 0.85  # a meeting point is taken only where following the object needs at most this of a joint's limit
 
@@ -63,24 +72,20 @@ def track_predictor(spec) -> PathPredictor:
     )
 
 
-class TrackController(Controller):
+class TrackController(PhaseController):
     """Grasp while moving with the object; phases OBSERVING, THINKING, MOVING (approach), TRACKING, CLOSING,
     LIFTING."""
 
     def __init__(self, spec):
-        super().__init__(spec)
+        super().__init__(spec, in_robot_frame(track_predictor(spec), spec))
         self.cfg = spec.controller.track
-        self.predictor = in_robot_frame(track_predictor(spec), spec)
         self.offset = 0.0  # grasp yaw minus predicted heading (rad), re-estimated after new observations
         self._offset_at = -1  # predictor.n of that estimate
-        self.t_converged = math.nan
         self.t_meet = math.nan
         self.meet_xy = None
         self.next_tick = -math.inf
         self.until = -math.inf
         self.stage = ""
-        self.plans = self.candidates = self.feasible = self.replans = 0
-        self.plan_wall = 0.0
         self.carry: Carry | None = None
         self.yaw = PREGRASP_YAW
         self.reason = ""
@@ -107,12 +112,8 @@ class TrackController(Controller):
         )
         return self.act(first)
 
-    def observe(self, step: StepResult) -> None:
-        self.observe_path(step)
-
-    def act(self, step: StepResult):
-        out: list = []
-        handlers = {
+    def handlers(self):
+        return {
             Phase.RAMP: self._ramp,
             Phase.OBSERVING: self._observing,
             Phase.THINKING: self._thinking,
@@ -121,9 +122,6 @@ class TrackController(Controller):
             Phase.CLOSING: self._tracking,
             Phase.LIFTING: self._tracking,
         }
-        while self.outcome is None and not handlers[self.phase](step.t, out):
-            pass
-        return tuple(out) or None
 
     @property
     def committed(self) -> bool:
@@ -138,25 +136,12 @@ class TrackController(Controller):
         ts = np.arange(self.t_meet - 1.0, self.t_meet + 1.0, 0.05)
         return TrialView(self.phase.value, tuple(self.meet_xy), np.asarray(self.predictor.predict(ts)))
 
-    def metrics(self) -> dict:
-        omega = self.predictor.omega
+    def metrics(self) -> ControllerReport:
         meet = self.meet_xy if self.meet_xy is not None else (math.nan, math.nan)
-        return {
-            "t_intercept": float(self.t_meet),
-            "intercept_x": float(meet[0]),
-            "intercept_y": float(meet[1]),
-            "plan_wall_s": self.plan_wall,
-            "observations": self.predictor.n,
-            "t_converged": float(self.t_converged),
-            "plans": self.plans,
-            "ik_candidates": self.candidates,
-            "ik_feasible": self.feasible,
-            "t_arrival_planned": float(self.t_meet),
-            "replans": self.replans,
-            "omega": float(omega) if omega is not None else math.nan,
-            "t_change_detected": detector.first if (detector := self.predictor.detector) is not None else math.nan,
-            "detections": len(self.predictor.detections),
-        }
+        t_meet = float(self.t_meet)
+        return self.controller_report(
+            t_intercept=t_meet, intercept_x=float(meet[0]), intercept_y=float(meet[1]), t_arrival_planned=t_meet
+        )
 
     # -- phases (True: step the world; False: the next phase runs now) ----------------------------------------
 
@@ -171,8 +156,7 @@ class TrackController(Controller):
             return True
         if not self.predictor.converged() or t < self.next_tick - EPS:
             return True
-        if math.isnan(self.t_converged):
-            self.t_converged = t
+        self.converged_at(t)
         self.next_tick = t + 1.0 / self.cfg.rate_hz
         before = self.robot.ledger.charged_s
         chosen = self._meet(t)

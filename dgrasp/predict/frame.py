@@ -19,9 +19,9 @@ import math
 import numpy as np
 
 from dgrasp.motion.odometry import STILL, BaseMotion
+from dgrasp.predict.derivatives import velocity
 
 SLOW = 0.01  # m/s: below this predicted speed an object's heading is its observed yaw
-DIFF_DT = 0.01  # s: central difference of the table-frame prediction
 
 
 class RobotFrame:
@@ -61,8 +61,7 @@ class RobotFrame:
         return self._headings if self.own_headings else None
 
     def _headings(self, ts) -> np.ndarray:
-        ts = np.asarray(ts, dtype=float)
-        v = (self.inner.predict(ts + DIFF_DT) - self.inner.predict(ts - DIFF_DT)) / (2 * DIFF_DT)
+        v = velocity(self.inner.predict, ts)
         out = np.arctan2(v[..., 1], v[..., 0])
         if math.isfinite(self.yaw):
             out = np.where(np.hypot(v[..., 0], v[..., 1]) < SLOW, self.yaw, out)

@@ -141,7 +141,7 @@ class RLS:
         In exact arithmetic the state is that of N calls of `absorb`: with weights w_k = λ^(N−1−k), θ solves
         (λᴺ/δ I + Σ w_k φφᵀ) θ = Σ w_k φ y, P is that matrix's inverse, S = Σ w_k² φφᵀ, and the cost is the
         recursion's own identity, Σ w_k (y − φᵀθ)² + λᴺ/δ θᵀθ. One solve instead of N·m rank-one updates; the
-        floating point differs from the recursion in the last bits (tests/test_rls.py compares them).
+        floating point differs from the recursion in the last bits (tests/predict/test_rls.py compares them).
         """
         if self.n:
             raise ValueError("absorb_all starts from the reset state (n = 0)")

@@ -17,14 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-DIFF_DT = 0.01  # s: the central difference that gives the predicted heading
-
-
-def headings(predict: Callable[[np.ndarray], np.ndarray], ts: np.ndarray) -> np.ndarray:
-    """Direction of the predicted motion at times ts (rad)."""
-    ts = np.asarray(ts, dtype=float)
-    d = np.asarray(predict(ts + DIFF_DT)) - np.asarray(predict(ts - DIFF_DT))
-    return np.arctan2(d[:, 1], d[:, 0])
+from dgrasp.predict.derivatives import headings
 
 
 class YawOffset:

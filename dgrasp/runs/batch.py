@@ -31,6 +31,7 @@ from dgrasp.runs.tables import examples_frame, summary_frame, summary_text, tria
 from dgrasp.spec import ExperimentSpec, SpecError, sections_json, with_overrides
 from dgrasp.spec.grid import GridPoint, grid_points, spec_hash
 from dgrasp.tpose import cache
+from dgrasp.trial.recorder import TRIALS_SCHEMA
 
 __all__ = [
     "Batch",
@@ -264,7 +265,7 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     run = RunFolder(out_dir, "evaluate", resolved, argv=list(opts.argv)).start()
     grid = [p.values for p in points] if points[0].values else []
     run.info.update(trials=opts.trials, points=len(points), grid=grid, spec_hash=spec_hash(resolved))
-    run.info.update(settings=[p.config_hash for p in points], resumed=len(previous))
+    run.info.update(settings=[p.config_hash for p in points], resumed=len(previous), trials_schema=TRIALS_SCHEMA)
     if opts.tier is not None:
         run.info.update(tier=opts.tier)
     tables = _Tables(points, out_dir, list(previous))

@@ -3,7 +3,7 @@ constraint to the world whose pivot follows the motion every step (a kinematic p
 
 Frames: the table frame; the base translates only (its orientation stays the URDF's). Measured on the Panda at
 0.1 m/s: the base follows the pivot within 0.1 mm and its orientation within 1e-4 rad while the arm moves
-(tests/test_mobile.py).
+(tests/trial/test_mobile_trials.py).
 """
 
 from __future__ import annotations

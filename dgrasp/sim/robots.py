@@ -44,7 +44,7 @@ class RobotModel:
     perception: str = "collision"  # the arm's geometry in the perception camera's render (dgrasp/sim/perception.py)
     # The grasp frame's acceleration the tracking controller's reference asks of the arm (m/s²): its descent, lift
     # and brake after the grasp (times arm.acceleration_scale). At most what the joints' acceleration limits give
-    # straight down over the belt, or the servo saturates, lags and overshoots the grasp height: tests/test_fetch.py
+    # straight down over the belt, or the servo saturates, lags and overshoots the grasp height: tests/sim/test_fetch.py
     # measures the Fetch's; the Panda's 3 m/s² is above its 2.0 m/s² at the belt's centre (docs/track.md).
     reference_accel: float = 3.0
     meet_horizon: float = 2.0  # the latest meeting time the tracking controller tries, after its decision (s)

@@ -39,9 +39,16 @@ def key_hash(key: dict) -> str:
 
 def cached_path(spec: ExperimentSpec) -> Path:
     """The cache file of the auto-built table for `spec`: its plane or its line table (it may not exist yet)."""
-    if planes.uses_plane(spec):
-        return cache_dir() / "tpose" / f"plane-{key_hash(planes.plane_key(spec))}.csv"
-    return cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
+    return (
+        plane_path(spec)
+        if planes.uses_plane(spec)
+        else cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
+    )
+
+
+def plane_path(spec: ExperimentSpec) -> Path:
+    """The cache file of `spec`'s t_pose plane (from the sections the plane depends on: any spec with them)."""
+    return cache_dir() / "tpose" / f"plane-{key_hash(planes.plane_key(spec))}.csv"
 
 
 def table_for(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPoseTable | TPosePlane:
@@ -145,7 +152,7 @@ def plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPose
     if spec.planner.tpose_table != "auto":
         raise SpecError("spec", "planner.tpose_table", "a t_pose file is a line table; a plane is always built (auto)")
     key = planes.plane_key(spec)
-    path = cached_path(spec)
+    path = plane_path(spec)
     if path.is_file():
         return planes.from_frame(pd.read_csv(path), key)
     built = planes.build_plane(spec, workers, progress)

@@ -86,7 +86,7 @@ def world_key(spec: ExperimentSpec, visual: bool | None) -> str:
 
 def acquire_world(spec: ExperimentSpec, start_offset: float, visual: bool | None, path_rng=None):
     """A World for one trial: an idle one of this process with the same key, restarted (restoreState), or a new
-    one. Either way the trial runs bit for bit as in a new World (tests/test_world_reuse.py)."""
+    one. Either way the trial runs bit for bit as in a new World (tests/sim/test_world_reuse.py)."""
     from dgrasp.sim.world import World
 
     key = world_key(spec, visual)

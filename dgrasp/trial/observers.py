@@ -18,6 +18,18 @@ from dgrasp import registry
 from dgrasp.controllers.interface import Observation
 
 
+@dataclasses.dataclass(frozen=True)
+class ObserverStats:
+    """The observer's columns of trials.csv: frames taken, frames without the object and why (hidden by another
+    body, or out of the image), and the mean position error of what it saw (m)."""
+
+    frames: int = 0
+    frames_missed: int = 0
+    frames_occluded: int = 0
+    frames_out_of_view: int = 0
+    obs_error_mean: float = float("nan")
+
+
 class _Observer:
     yaw_period = math.pi  # the yaw an observer reports, at worst modulo a half turn (rad)
 
@@ -33,16 +45,15 @@ class _Observer:
     def due(self, t: float) -> bool:
         return t >= self.next_t - 1e-9
 
-    def stats(self) -> dict:
-        """Perception columns of trials.csv: frames taken, frames without the object and why (hidden by another
-        body, or out of the image), mean position error (m)."""
-        return {
-            "frames": self.frames,
-            "frames_missed": self.misses,
-            "frames_occluded": self.occluded,
-            "frames_out_of_view": self.out_of_view,
-            "obs_error_mean": float(np.mean(self.errors)) if self.errors else float("nan"),
-        }
+    def stats(self) -> ObserverStats:
+        """What the observer saw in the trial (its trials.csv columns)."""
+        return ObserverStats(
+            frames=self.frames,
+            frames_missed=self.misses,
+            frames_occluded=self.occluded,
+            frames_out_of_view=self.out_of_view,
+            obs_error_mean=float(np.mean(self.errors)) if self.errors else float("nan"),
+        )
 
 
 class GroundTruthObserver(_Observer):

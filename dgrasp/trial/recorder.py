@@ -8,13 +8,16 @@ between the fingers and held at lift height. It raises `Stop` to end a trial wit
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
 from dgrasp.controllers.base import Closed, Committed, Lifted, Phase, Settled
 from dgrasp.failures import Failure
 
+TRIALS_SCHEMA = (
+    1  # the version of trials.csv's columns (run.json records it): raised when one is dropped, renamed or moved
+)
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
 WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
 ACCEL_WINDOW_S = 0.05  # measured joint accelerations are averaged over this (s)
@@ -81,6 +84,11 @@ class TrialResult:
     pose_angle: float = NAN
     detail: str = ""
     example: list | None = field(default=None, compare=False, repr=False)
+
+    @classmethod
+    def columns(cls) -> tuple[str, ...]:
+        """trials.csv's columns in order (TRIALS_SCHEMA's)."""
+        return tuple(f.name for f in fields(cls) if f.name != "example")
 
     def row(self) -> dict:
         """The trials.csv row (everything but the example trace)."""
@@ -280,8 +288,8 @@ class Recorder:
                 "t_change": float(path.profile.first_change),
                 "pose_distance": float(pose.distance) if pose is not None else NAN,
                 "pose_angle": float(pose.angle) if pose is not None else NAN,
-                **controller.metrics(),
-                **env.observer.stats(),
+                **asdict(controller.metrics()),
+                **asdict(env.observer.stats()),
                 "frames_missed_watching": self.missed_watching,
                 "sim_s": float(t_end),
                 "wall_s": wall,

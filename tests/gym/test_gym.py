@@ -4,16 +4,15 @@ a baseline that grasps through the action, truncation, bad input, and no physics
 import gc
 import warnings
 
+import gymnasium
 import numpy as np
 import pybullet
 import pytest
 
-gymnasium = pytest.importorskip("gymnasium")
-
-import dgrasp.gym  # noqa: E402  (registers the id)
-from dgrasp.gym.policies import TrackPolicy, run_episodes  # noqa: E402
-from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS  # noqa: E402
-from tests.conftest import EXPERIMENTS  # noqa: E402
+import dgrasp.gym
+from dgrasp.gym.policies import TrackPolicy, run_episodes
+from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS
+from tests.conftest import EXPERIMENTS
 
 pytestmark = pytest.mark.sim
 SMOKE = EXPERIMENTS / "smoke.yaml"

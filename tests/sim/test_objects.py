@@ -48,7 +48,7 @@ def test_every_study_shape_sits_still_on_a_stopped_belt(chunk):
 
 def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
     from dgrasp.sim.world import World
-    from tests.test_world_reuse import trajectory
+    from tests.sim.worlds import trajectory
 
     spec = load_spec(LINEAR, ["path.speed=0.3", *SHAPES["duck"]])
     with World(spec, start_offset=0.013) as used, World(spec, start_offset=-0.011) as new:

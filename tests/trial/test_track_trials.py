@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.controllers.grasp_frame import Carry, HeightSchedule, grasp_yaw, nearest_equivalent, object_motion
+from dgrasp.controllers.grasp_frame import Carry, HeightSchedule, grasp_yaw, nearest_equivalent
 from dgrasp.planning import otg
 from dgrasp.planning.plans import down_quaternion
 from dgrasp.planning.rates import least_peak_velocity, limited, peak_ratio
-
-V_TOL, A_TOL = 1.02, 1.15  # measured joints against the datasheet: see docs/track.md on the peak ratios
+from dgrasp.predict.derivatives import object_motion
+from tests.limits import A_TOL, V_TOL
 
 
 def test_object_motion_of_a_circle_is_exact():

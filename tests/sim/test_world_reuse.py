@@ -11,6 +11,7 @@ from dgrasp.spec import ExperimentSpec, load_spec, with_overrides
 from dgrasp.trial import env
 from dgrasp.trial.run import WALL_CLOCK_COLUMNS, run_trial
 from tests.conftest import EXPERIMENTS
+from tests.sim.worlds import trajectory
 
 pytestmark = pytest.mark.sim
 
@@ -20,17 +21,6 @@ PATHS = {
     "sinusoidal": ["path.type=sinusoidal", "path.speed=0.3"],
     "sinusoidal, modulated": ["path.type=sinusoidal", "path.profile.type=modulated", "path.profile.amplitude=0.5"],
 }
-
-
-def trajectory(world, steps: int) -> np.ndarray:
-    """The object's pose and velocity and the arm's joint states after each of `steps` steps."""
-    out = []
-    for _ in range(steps):
-        world.step()
-        pos, quat = world.client.getBasePositionAndOrientation(world.object)
-        vel, spin = world.client.getBaseVelocity(world.object)
-        out.append([*pos, *quat, *vel, *spin, *world.arm.q(), *world.arm.qd(), world.arm.finger_opening()])
-    return np.array(out)
 
 
 @pytest.mark.parametrize("robot", ["panda", "fetch"])

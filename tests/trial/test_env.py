@@ -4,7 +4,7 @@ compute and perceives as documented."""
 import numpy as np
 import pytest
 
-from dgrasp.controllers.base import Controller
+from dgrasp.controllers.base import Controller, ControllerReport
 from dgrasp.controllers.interface import FollowTrajectory, Perceive, Think
 from dgrasp.failures import Failure
 from dgrasp.planning.trapezoid import Trapezoid
@@ -30,7 +30,7 @@ class WatchController(Controller):
             self.finish(Failure.NOT_ATTEMPTED, f"watched {self.seen} observations")
 
     def metrics(self):
-        return {"observations": self.seen}
+        return ControllerReport(observations=self.seen)
 
 
 @pytest.fixture
@@ -39,7 +39,7 @@ def smoke():
 
 
 def test_a_controller_defined_outside_dgrasp_runs_by_its_import_path(smoke):
-    spec = with_overrides(smoke, ["controller.type=tests.test_controllers:WatchController"])
+    spec = with_overrides(smoke, ["controller.type=tests.trial.test_env:WatchController"])
     result = run_trial(spec, 0)
     assert not result.success and result.failure_reason == "not_attempted"
     assert result.observations == 121 and "watched 121" in result.detail  # 60 Hz from t = 0 to 2 s, both ends

@@ -69,6 +69,11 @@ def test_writes_the_contract_files(serial):
     assert summary.loc[0, "trials"] == 3 and summary.loc[0, "successes"] == trials["success"].sum()
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "ok" and info["seed"] == 7
+    from dgrasp.trial.recorder import TRIALS_SCHEMA, TrialResult
+
+    assert info["trials_schema"] == TRIALS_SCHEMA
+    trial_columns = [c for c in trials.columns if c in TrialResult.columns()]
+    assert trial_columns == list(TrialResult.columns())  # in order
     assert load_spec(out / "spec.yaml") == load_spec(SMOKE)
     assert "success_rate" in result.output  # the summary table on stdout
     assert "pybullet build time" not in result.output

@@ -14,8 +14,8 @@ from dgrasp.report import readme as report
 from dgrasp.report.compare import power_note, rate_verdict, time_verdict
 from tests.conftest import ROOT
 
-FIXTURES = Path(__file__).parent / "fixtures" / "plots"
-COMPUTE_COST = Path(__file__).parent / "fixtures" / "compute-cost"
+FIXTURES = Path(__file__).parents[1] / "fixtures" / "plots"
+COMPUTE_COST = Path(__file__).parents[1] / "fixtures" / "compute-cost"
 RESULTS = ROOT / "results"
 CONTROLLERS = ("intercept", "track")
 CAMERA_LINEAR_03 = "camera-linear 0.3 m/s, observer.type=camera, observer.noise_std=0, observer.rate_hz=30"

@@ -1,5 +1,5 @@
 """The committed speed studies as a reviewer would check them: both controllers at every speed, every trial within
-the joints' velocity and acceleration tolerance (tests/test_track.py's V_TOL and A_TOL), and from a clean tree."""
+the joints' velocity and acceleration tolerance (tests/limits.py), and from a clean tree."""
 
 import json
 
@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from tests.conftest import ROOT
-from tests.test_track import A_TOL, V_TOL
+from tests.limits import A_TOL, V_TOL
 
 RESULTS = ROOT / "results"
 SPEED_STUDIES = ("paper", "fetch-paper", "linear", "linear-fast", "circular", "sinusoidal")

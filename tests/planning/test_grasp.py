@@ -105,7 +105,9 @@ def test_no_yaw_seen_means_no_offset():
     [
         (["object.shape=cuboid"], "object.dims: required"),
         (["object.radius=0.02"], "object.radius: not a key of object.shape cube"),
-        (["object.shape=mesh", "object.urdf=no_such.urdf"], "object.urdf: no such file"),
+        pytest.param(  # a mesh name is looked up in pybullet_data's folder too
+            ["object.shape=mesh", "object.urdf=no_such.urdf"], "object.urdf: no such file", marks=pytest.mark.sim
+        ),
         (["object.shape=random_urdf"], "object.index: required"),
         (["object.shape=random_urdf", "object.index=1000"], "object.index"),
     ],

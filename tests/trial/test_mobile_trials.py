@@ -18,9 +18,9 @@ from dgrasp.predict import PathPredictor
 from dgrasp.predict.frame import RobotFrame
 from dgrasp.spec import ExperimentSpec, load_spec
 from dgrasp.trial.run import run_trial
-from tests.test_track import A_TOL, V_TOL
+from tests.limits import A_TOL, V_TOL
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = ROOT / "experiments"
 
 
@@ -76,6 +76,7 @@ def test_a_static_path_stays_put_within_its_spread():
     assert np.allclose(path.velocity(np.array([0.0, 3.0])), 0.0)
 
 
+@pytest.mark.sim
 def test_the_resting_object_sits_still_and_the_platform_carries_the_arm_on_its_odometry():
     from dgrasp.trial.env import Env
 
@@ -123,6 +124,7 @@ def test_an_object_that_comes_to_rest_arrives_when_it_gets_there():
     assert arrival_time(lambda ts: predict(ts) * 0 + 0.1, (0.1, 0.1), 2.5, 1.5, 0.005) == 2.5  # at rest
 
 
+@pytest.mark.sim
 @pytest.mark.parametrize("controller", ["intercept", "track"])
 def test_grasping_from_a_driving_base_beats_driving_stopping_then_grasping(controller):
     spec = load_spec(EXPERIMENTS / "mobile.yaml", [f"controller.type={controller}"])
@@ -133,6 +135,7 @@ def test_grasping_from_a_driving_base_beats_driving_stopping_then_grasping(contr
     assert moving.peak_qd_ratio <= 1.02 and moving.peak_qdd_ratio <= 1.15
 
 
+@pytest.mark.sim
 def test_a_static_object_with_a_fixed_base_is_grasped_by_both_controllers():
     for controller in ("intercept", "track"):
         result = run_trial(load_spec(EXPERIMENTS / "static.yaml", [f"controller.type={controller}"]), 1)
@@ -140,6 +143,7 @@ def test_a_static_object_with_a_fixed_base_is_grasped_by_both_controllers():
         assert result.yaw_error < 1.0  # degrees: the grasp takes the resting cube's observed yaw
 
 
+@pytest.mark.sim
 def test_the_fetch_tracks_the_belt_while_driving_against_it():
     """The object passes the arm at 0.2 m/s. Before the Fetch had its own reference acceleration and meet horizon,
     its meet search found nothing within 2 s, or its descent overshot the grasp height by 1 cm and the cube slipped

@@ -9,7 +9,7 @@ import pytest
 from dgrasp.report import catalog
 from tests.conftest import ROOT
 
-FIXTURES = Path(__file__).parent / "fixtures" / "plots"
+FIXTURES = Path(__file__).parents[1] / "fixtures" / "plots"
 RESULTS = ROOT / "results"
 CAMERA = "observer.type=camera, observer.noise_std=0, observer.rate_hz=30"
 

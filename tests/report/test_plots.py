@@ -11,8 +11,8 @@ from dgrasp.failures import REASONS
 from dgrasp.report import catalog, plots
 from dgrasp.report.figures.draw import reason_colour, reason_order
 
-FIXTURES = Path(__file__).parent / "fixtures" / "plots"
-COMPUTE_COST = Path(__file__).parent / "fixtures" / "compute-cost"
+FIXTURES = Path(__file__).parents[1] / "fixtures" / "plots"
+COMPUTE_COST = Path(__file__).parents[1] / "fixtures" / "compute-cost"
 PACKAGE = Path(plots.__file__).parent
 EXPECTED_STEMS = [
     "fig4_tpose",
