@@ -66,9 +66,8 @@ def pregrasp_joints(ik, spec, model) -> np.ndarray:
 
     The IK answer nearest the robot's ready pose, with its wrist (the last arm joint) turned half a turn if that
     brings it nearer the middle of its range: the gripper is symmetric, so the grasp frame stays where it was. Following
-    an object the wrist counter-turns the base joint; from a pre-grasp 0.3 m beside the robot's axis the Panda's
-    joint 7 would otherwise run into its limit (measured: a belt at 1 m/s pinned it there, and the wrist whipped at
-    3.3x its velocity limit)."""
+    an object the wrist counter-turns the base joint, and from a pre-grasp beside the robot's axis the last joint would
+    otherwise start near its limit."""
     px, py = spec.arm.pregrasp
     target = (px, py, spec.arm.hover)
     pre = ik.solve(target, PREGRASP_YAW, np.asarray(model.ready))

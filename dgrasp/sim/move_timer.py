@@ -98,9 +98,8 @@ class SweepContext:
 
     def plan_yaws(self, x: float, y: float, yaws) -> list[float]:
         """The planned t_pose (s) of grasps at (x, y) across each of `yaws` (rad), without running them; NaN if
-        unreachable. Reach hardly depends on the yaw (172 of 174 reachable grid points of the Panda reached every
-        yaw), so a point unreachable at the first yaw is not tried at the others: an unreachable point costs more
-        IK calls than a reachable one."""
+        unreachable. A point unreachable at the first yaw is not tried at the others (reach hardly depends on the
+        yaw, and an unreachable point costs more IK calls than a reachable one)."""
         spec, arm = self.spec, self.world.arm
         out: list[float] = []
         for yaw in yaws:

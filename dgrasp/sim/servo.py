@@ -20,8 +20,8 @@ TILT_GAIN = 10.0  # 1/s: the tilt of the grasp frame from straight down is corre
 MARGIN = 0.95  # of the velocity and acceleration limits
 YAW_SOFT = 0.01  # the yaw's least-squares weight when the whole twist is beyond the limits
 # rad: the commanded joints brake to rest this far inside the URDF range, for the measured joints' lead over the
-# commands (0.01 rad at 2 rad/s, less as they slow); a joint that reaches its range's end stops dead there (a 2.7x
-# acceleration peak). 0.02 rad was measured to cost the gym's TrackPolicy 4 of 25 circle episodes (seeds 3, 10, 20, 22).
+# commands; a joint that reaches its range's end stops dead there. A wider margin takes reach from the tracking
+# reference (CHANGELOG.md says what was measured).
 RANGE_MARGIN = 0.005
 
 

@@ -2,7 +2,6 @@ import numpy as np
 import pytest
 
 from dgrasp.planning.trapezoid import Trapezoid, gripper_close_time
-from dgrasp.tpose.lookup import TPoseTable
 
 V = np.array([2.0, 1.0, 3.0])
 A = np.array([10.0, 5.0, 20.0])
@@ -86,16 +85,6 @@ def test_zero_motion_has_zero_duration():
 
 def test_gripper_close_time():
     assert gripper_close_time(0.08, 0.05, 0.1) == pytest.approx(0.3)
-
-
-def test_tpose_table_interpolates_and_never_extrapolates():
-    table = TPoseTable.from_points([0.4, 0.2, 0.0, -0.2], [1.0, 0.8, np.nan, 1.2])
-    assert table(0.3) == pytest.approx(0.9)
-    assert table(0.4) == pytest.approx(1.0)
-    assert np.isnan(table(0.5)) and np.isnan(table(-0.3))
-    assert np.isnan(table(0.1)) and np.isnan(table(-0.1))  # next to an unreachable point
-    assert np.allclose(table(np.array([0.2, 0.3])), [0.8, 0.9])
-    assert table.reachable_range == (-0.2, 0.4)
 
 
 @pytest.mark.parametrize("waypoints", [2, 3, 5])

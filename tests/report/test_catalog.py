@@ -50,7 +50,7 @@ def test_labels_fall_back_to_the_grid_without_argv(tmp_path):
     del data["argv"]
     run.write_text(json.dumps(data))
     (source,) = catalog.find_sources([tmp_path / "camera-linear"])
-    assert source.run == catalog.RunInfo(command="evaluate") and not source.run.recorded
+    assert source.run == catalog.RunInfo(command="evaluate", tier="all") and not source.run.recorded
     labels = catalog.setting_labels(source.summary, True, source)
     assert list(labels) == ["camera-linear 0.1 m/s", "camera-linear 0.3 m/s"]
     run.unlink()
