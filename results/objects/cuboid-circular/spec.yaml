@@ -119,7 +119,7 @@ gripper:
   velocity: 0.1
   force: 30.0
 evaluate:
-  trials: 3
+  trials: 25
   start_jitter: 0.02
 base:
   velocity:

@@ -121,7 +121,7 @@ gripper:
   velocity: 0.1
   force: 30.0
 evaluate:
-  trials: 2
+  trials: 25
   start_jitter: 0.02
 base:
   velocity:
