@@ -83,24 +83,31 @@ class Studies:
         return tuple(s for s in self.studies if s.tier in TIERS[tier])
 
 
-def _record(cls, item, where: str):
+def _record(cls, item, where: str, path: Path = STUDIES_FILE):
     """A dataclass from a YAML mapping, its lists as tuples; InputError naming the file and the key otherwise."""
     names = {f.name for f in dataclasses.fields(cls)}
     if not isinstance(item, dict) or set(item) - names:
         extra = sorted(set(item) - names) if isinstance(item, dict) else []
-        raise InputError(
-            f"{STUDIES_FILE}: {where}: expected a mapping of {', '.join(sorted(names))}; got {extra or item}"
-        )
+        raise InputError(f"{path}: {where}: expected a mapping of {', '.join(sorted(names))}; got {extra or item}")
     try:
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in item.items()})
     except TypeError as exc:
-        raise InputError(f"{STUDIES_FILE}: {where}: {exc}") from None
+        raise InputError(f"{path}: {where}: {exc}") from None
 
 
 def read_studies(path: Path = STUDIES_FILE) -> Studies:
     """Every study of experiments/studies.yaml, checked: known keys, tiers, at least MIN_TRIALS trials."""
-    data = yaml.safe_load(path.read_text())
-    studies = tuple(_record(Study, s, f"studies[{i}]") for i, s in enumerate(data["studies"]))
+    try:
+        data = yaml.safe_load(path.read_text())
+        return _studies(data, path)
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(f"{path}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise InputError(f"{path}: a section is missing or malformed ({type(exc).__name__}: {exc})") from None
+
+
+def _studies(data: dict, path: Path) -> Studies:
+    studies = tuple(_record(Study, s, f"studies[{i}]", path) for i, s in enumerate(data["studies"]))
     for i, s in enumerate(studies):
         if s.tier not in {t for tiers in TIERS.values() for t in tiers} or s.trials < MIN_TRIALS:
             raise InputError(f"{path}: studies[{i}] ({s.out}): tier {s.tier!r}, trials {s.trials}")
@@ -111,8 +118,8 @@ def read_studies(path: Path = STUDIES_FILE) -> Studies:
     for i in randoms["indices"]:
         objects[f"random {i:03d}"] = ("object.shape=random_urdf", f"object.index={i}", f"object.scale={scale}")
     return Studies(
-        tuple(_record(Sweep, s, f"sweeps[{i}]") for i, s in enumerate(data["sweeps"])),
-        _record(PlaneCheck, data["plane_check"], "plane_check"),
+        tuple(_record(Sweep, s, f"sweeps[{i}]", path) for i, s in enumerate(data["sweeps"])),
+        _record(PlaneCheck, data["plane_check"], "plane_check", path),
         studies,
         objects,
     )
@@ -242,9 +249,24 @@ def _picked(study: Study, wanted: str) -> bool:
     return study.out == wanted or study.out.startswith(wanted.rstrip("/") + "/")
 
 
+def select(plan: Studies, tier: str | None, only: str | None) -> tuple[Study, ...]:
+    """The studies to run: those of `tier` (default paper), narrowed to `only`'s folders (comma-separated; then
+    from every tier unless one is named). ValueError for a folder no study of them has."""
+    studies = plan.studies if only and tier is None else plan.of(tier or "paper")
+    if not only:
+        return studies
+    wanted = only.split(",")
+    unknown = [w for w in wanted if not any(_picked(s, w) for s in studies)]
+    if unknown:
+        raise ValueError(f"--only: no study {', '.join(unknown)}" + (f" in tier {tier}" if tier else ""))
+    return tuple(s for s in studies if any(_picked(s, w) for w in wanted))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dgrasp.reproduce", description=__doc__)
-    parser.add_argument("--tier", choices=tuple(TIERS), default="paper", help="which studies (default: paper)")
+    parser.add_argument(
+        "--tier", choices=tuple(TIERS), default=None, help="which studies (default: paper; with --only: any tier)"
+    )
     parser.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     parser.add_argument("--media-only", action="store_true", help="only scene.png and the GIFs (and the README)")
     parser.add_argument("--trials", type=int, default=None, help="trials per setting of every study run")
@@ -258,43 +280,41 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     where = Where(args.out, args.workers, args.backend, args.scheduler)
+    if args.costs:
+        print(measured_costs(where.results))
+        return 0
     start = time.perf_counter()
     try:
         plan = read_studies()
     except InputError as exc:
         parser.exit(2, f"dgrasp: {exc}\n")
-    studies = plan.of(args.tier)
+    tier = args.tier or "paper"
+    try:
+        studies = select(plan, args.tier, args.only)
+    except ValueError as exc:
+        parser.error(str(exc))
     if args.trials:
         studies = tuple(dataclasses.replace(s, trials=args.trials) for s in studies)
-    if args.only:
-        wanted = args.only.split(",")
-        unknown = [w for w in wanted if not any(_picked(s, w) for s in studies)]
-        if unknown:
-            parser.error(f"--only: no study {', '.join(unknown)} in tier {args.tier}")
-        studies = tuple(s for s in studies if any(_picked(s, w) for w in wanted))
-    if args.costs:
-        print(measured_costs(where.results))
-        return 0
     if args.estimate:
         print(estimate(studies, args.workers or runner.default_workers()))
         return 0
     workers = args.workers or runner.default_workers()
-    everything = not args.only and args.tier != "full"
+    everything = not args.only and tier != "full"
     if args.media_only:
         run_media(where.results, workers)
         _figures_or_note(where.results, workers)
         return 0
     for s in plan.sweeps if everything else ():
-        if s.tier in TIERS[args.tier]:
+        if s.tier in TIERS[tier]:
             run_sweep(s, where)
-    if everything and plan.plane_check.tier in TIERS[args.tier]:
+    if everything and plan.plane_check.tier in TIERS[tier]:
         run_plane_check(plan.plane_check, where)
     for study in studies:
         run_study(study, where)
     if everything:
-        run_media(where.results, workers, plan.objects if args.tier == "all" else None)
+        run_media(where.results, workers, plan.objects if tier == "all" else None)
     run_figures(where.results, workers)
-    print(f"reproduce --tier {args.tier}: done in {time.perf_counter() - start:.0f} s", flush=True)
+    print(f"reproduce --tier {tier}: done in {time.perf_counter() - start:.0f} s", flush=True)
     return 0
 
 

@@ -114,3 +114,12 @@ def test_the_success_vs_lambda_figure_reads_memory_in_seconds_at_the_observer_ra
     assert len(bars) == 4 and ax.get_ylim() == (0, 1.05)
     assert "forgetting/" not in ax.get_title() and "step 0.1" in ax.get_title()
     assert "success_vs_forgetting" in [s for s, _ in plots.figure_plan([lam, mem])]
+
+
+def test_only_picks_folders_from_every_tier_unless_one_is_named():
+    outs = {s.out for s in reproduce.select(PLAN, None, "forgetting/step-up,full/static")}
+    assert outs == {f"forgetting/step-up/{k}" for k in ("lam", "memory", "track")} | {"full/static"}
+    assert {s.out for s in reproduce.select(PLAN, "paper", "paper")} == {"paper"}
+    assert reproduce.select(PLAN, None, None) == PLAN.of("paper")
+    with pytest.raises(ValueError, match="--only: no study forgetting in tier paper"):
+        reproduce.select(PLAN, "paper", "forgetting")

@@ -205,6 +205,7 @@ def render(a: RenderArgs) -> int:
     writable_parent(path.parent, "--out")
     preflight.use_cache(a.cache)
     preflight.check_camera(s, str(a.spec))
+    preflight.check_controller(s, str(a.spec))
     tables.check_tables([s])
     tables.prepare_tables([s])
     info = engine.render_trial(s, a.trial, path, fps=a.fps, width=width, height=height, camera=a.camera)

@@ -223,6 +223,10 @@ class Controller(ABC):
         """Why the object got away before the controller committed (used when the trial ends that way)."""
         return Failure.NOT_ATTEMPTED
 
+    def view(self) -> TrialView:
+        """What a renderer may show now (the phase; a controller that decides an intercept adds it)."""
+        return TrialView(self.phase.value)
+
     def metrics(self) -> ControllerReport:
         """The controller's own columns of trials.csv."""
         return ControllerReport()
@@ -284,6 +288,3 @@ class PhaseController(Controller):
             detections=len(p.detections),
             **decision,
         )
-
-    def view(self) -> TrialView:
-        return TrialView(self.phase.value)

@@ -85,6 +85,8 @@ class DynamicGraspEnv(gymnasium.Env):
     ):
         self.experiment = resolve_spec(spec, overrides)
         if controller is not None:
+            if not isinstance(controller, str):
+                raise ValueError(f"controller: expected None or a controller's name, got {controller!r}")
             controller_class(controller)  # ValueError naming the choices for a name nothing gives
             if controller != self.experiment.controller.type:
                 self.experiment = with_overrides(self.experiment, [f"controller.type={controller}"], "controller")

@@ -21,7 +21,7 @@ from dgrasp.files import atomic_write_json, atomic_write_text
 from dgrasp.runs.lock import RunLock, stale_note
 from dgrasp.spec import ExperimentSpec, spec_to_yaml
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PROJECT_ROOT = Path(__file__).resolve().parents[2]  # the checkout: dgrasp/runs/folders.py → .
 
 
 def default_out_dir(spec: ExperimentSpec, command: str) -> Path:

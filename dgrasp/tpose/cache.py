@@ -39,11 +39,12 @@ def key_hash(key: dict) -> str:
 
 def cached_path(spec: ExperimentSpec) -> Path:
     """The cache file of the auto-built table for `spec`: its plane or its line table (it may not exist yet)."""
-    return (
-        plane_path(spec)
-        if planes.uses_plane(spec)
-        else cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
-    )
+    return plane_path(spec) if planes.uses_plane(spec) else line_path(spec)
+
+
+def line_path(spec: ExperimentSpec) -> Path:
+    """The cache file of `spec`'s auto-built t_pose(y) line table."""
+    return cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
 
 
 def plane_path(spec: ExperimentSpec) -> Path:
@@ -67,7 +68,7 @@ def line_table(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> 
     key = sweep.table_key(spec)
     if spec.planner.tpose_table != "auto":
         return load_table(Path(spec.planner.tpose_table), key)
-    path = cached_path(spec)
+    path = line_path(spec)
     if path.is_file():
         try:
             return load_table(path, key)

@@ -91,3 +91,18 @@ def test_a_lift_without_ik_ends_unreachable_lift(spec):
     assert controller.outcome.failure == Failure.UNREACHABLE_LIFT
     assert [type(d) for d in run.decisions] == [Committed, Closed, Settled]
     assert not math.isnan(controller.metrics().t_intercept)
+
+
+def test_every_controller_has_a_view_for_renderers():
+    """A renderer asks any controller for its view; one subclassing Controller directly inherits the phase's."""
+    from dgrasp.controllers.base import Controller
+
+    class Parked(Controller):
+        def reset(self, robot, first):
+            return None
+
+        def act(self, step):
+            return None
+
+    view = Parked(load_spec(EXPERIMENTS / "smoke.yaml")).view()
+    assert view.phase == "ramp" and view.intercept is None

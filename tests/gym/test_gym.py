@@ -100,6 +100,7 @@ def test_the_sim_time_budget_truncates():
         ({"overrides": {"path.sped": 0.3}}, None, "path.sped"),
         ({"control_hz": 0}, None, "control_hz"),
         ({"controller": "teleport"}, None, "controller"),
+        ({"controller": 1}, None, "controller: expected None or a controller's name, got 1"),
         ({}, np.zeros(4), "shape"),
         ({}, np.array([0.0, 0.0, np.nan, 0.0, 0.0]), "action[2] (vz)"),
     ],

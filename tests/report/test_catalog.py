@@ -1,6 +1,7 @@
 """The data layer of plots and report: run folders in, labelled and classified tables out."""
 
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -101,10 +102,17 @@ def test_trials_to_exceed_is_the_first_all_success_count_above_the_rate():
         catalog.trials_to_exceed(1)
 
 
-def test_wilson_interval_matches_the_summary_fixture_and_evaluate():
-    from dgrasp.runs.batch import wilson_interval as evaluate_wilson  # the one summary.csv is written with
+def test_wilson_interval_is_the_textbook_score_interval():
+    """Against the closed form (Wilson 1927) written out here, and the published 24/25 and 25/25 bounds."""
+    z = 1.959964  # the normal's 97.5 % quantile, to the 7 figures dgrasp uses
 
-    low, high = catalog.wilson_interval(2, 3)
-    assert (round(low, 4), round(high, 4)) == (0.2077, 0.9385)
-    for k, n in ((0, 1), (3, 4), (24, 25), (25, 25), (7, 100)):
-        assert catalog.wilson_interval(k, n) == pytest.approx(evaluate_wilson(k, n), abs=1e-12)
+    def wilson(k, n):
+        p = k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+        return centre - half, centre + half
+
+    for k, n in ((0, 1), (2, 3), (3, 4), (24, 25), (25, 25), (7, 100), (497, 500)):
+        assert catalog.wilson_interval(k, n) == pytest.approx(wilson(k, n), abs=1e-12)
+    assert [round(v, 4) for v in catalog.wilson_interval(24, 25)] == [0.8046, 0.9929]
+    assert round(catalog.wilson_interval(25, 25)[0], 4) == 0.8668

@@ -106,3 +106,9 @@ def test_git_state_is_dirty_for_code_but_not_for_the_results_being_written(tmp_p
     assert git_state(tmp_path)["dirty"] is False
     (tmp_path / "spec.yaml").write_text("name: y\n")  # an edited spec is a dirty source
     assert git_state(tmp_path) == {"commit": git_state(tmp_path)["commit"], "dirty": True}
+
+
+def test_the_default_git_state_is_the_whole_checkouts():
+    """run.json's commit and dirty flag speak for the checkout (specs, Makefile, tests too), not only dgrasp/."""
+    assert (results.PROJECT_ROOT / "pyproject.toml").is_file()
+    assert (results.PROJECT_ROOT / "experiments" / "studies.yaml").is_file()

@@ -14,3 +14,13 @@ def test_tpose_table_interpolates_and_never_extrapolates():
     assert np.isnan(table(0.1)) and np.isnan(table(-0.1))  # next to an unreachable point
     assert np.allclose(table(np.array([0.2, 0.3])), [0.8, 0.9])
     assert table.reachable_range == (-0.2, 0.4)
+
+
+def test_a_plane_and_a_line_table_never_share_a_cache_file():
+    from dgrasp.spec import load_spec
+    from dgrasp.tpose import cache
+    from tests.conftest import EXPERIMENTS
+
+    posed = load_spec(EXPERIMENTS / "akinola.yaml")
+    assert cache.cached_path(posed) == cache.plane_path(posed) != cache.line_path(posed)
+    assert cache.plane_path(posed).name.startswith("plane-") and cache.line_path(posed).name.startswith("tpose-")
