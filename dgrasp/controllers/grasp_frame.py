@@ -1,6 +1,6 @@
 """Where the grasp frame should be while a controller moves with the object (pure numpy).
 
-The object's state comes from the latest prediction (dgrasp.predict.derivatives.object_motion); the
+The object's state comes from the latest prediction (its RobotFrame's `motion`); the
 grasp frame follows it at a height schedule (meet high, descend, hold at the grasp height, lift), and after the
 grasp it carries the object's velocity on while braking to rest. Frames: the table frame, z up; yaw of the grasp
 frame's x axis (rad), the fingers closing across it.

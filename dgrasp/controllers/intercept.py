@@ -40,7 +40,6 @@ from dgrasp.planning.interception import InterceptPlan, InterceptPlanner
 from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.planning.trapezoid import gripper_close_time
 from dgrasp.predict.configure import predictor_for
-from dgrasp.predict.derivatives import headings, object_motion, speed
 from dgrasp.predict.frame import in_robot_frame
 
 CHECK_STD = 0.01  # m: a committed plan is judged broken only by a prediction this certain at the arrival
@@ -207,11 +206,11 @@ class InterceptController(PhaseController):
         turns (closing.turning_lag); the width's time when no close touches the object (it does not pass)."""
         g = self.spec.gripper
         if self.grasp.symmetric:
-            turn = object_motion(self.predictor.predict, t_arrive, self.predictor.headings).heading_rate
+            turn = self.predictor.motion(t_arrive).heading_rate
             return CloseSchedule(self.t_gripper - turning_lag(self.grasp.width, g.velocity, turn), self.t_gripper)
         if not self.grasp.sweep:
             return CloseSchedule(self.t_gripper, self.t_gripper)
-        passing = speed(self.predictor.predict, t_arrive)
+        passing = self.predictor.speed(t_arrive)
         schedule = close_schedule(self.grasp.sweep, passing, self._leading(), g.max_opening, g.velocity)
         width = gripper_close_time(g.max_opening, self.grasp.width, g.velocity)
         return schedule or CloseSchedule(width, width)
@@ -224,7 +223,7 @@ class InterceptController(PhaseController):
         if not samples or self.yaw_period < 2 * math.pi:
             return 0
         t, yaw = samples[-1]
-        heading = float(headings(self.predictor.predict, np.array([t]))[0])
+        heading = float(self.predictor.motion_headings(np.array([t]))[0])
         along = math.cos(heading - (yaw + self.grasp.angle + math.pi / 2))  # the object frame's +s, table frame
         return 0 if abs(along) < 0.5 else (1 if along > 0 else -1)
 

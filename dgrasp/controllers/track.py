@@ -42,7 +42,6 @@ from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.predict import PathPredictor
 from dgrasp.predict.change import make_detector
 from dgrasp.predict.configure import predictor_for
-from dgrasp.predict.derivatives import object_motion
 from dgrasp.predict.frame import in_robot_frame
 
 MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision
@@ -281,12 +280,12 @@ class TrackController(PhaseController):
             self.phase, self.until = Phase.CLOSING, t + self.t_gripper
             out.append(SetGripper(0.0, g.velocity / 2, g.force))
         elif self.phase == Phase.CLOSING and self.stage == "" and t >= self.until - EPS:
-            motion = object_motion(self.predictor.predict, t)
+            motion = self.predictor.motion(t, own_heading=False)
             self.report(Closed(motion.xy, motion.heading))
             self.stage, self.until = "settle", t + SETTLE
         elif self.phase == Phase.CLOSING and self.stage == "settle" and t >= self.until - EPS:
             self.report(Settled())
-            motion = object_motion(self.predictor.predict, t)
+            motion = self.predictor.motion(t, own_heading=False)
             brake = min(self.cfg.brake, self.robot.reference_accel)
             self.carry = Carry(t, motion.xy, motion.velocity, self.yaw, brake)
             self.height.t_lift = t
@@ -306,7 +305,7 @@ class TrackController(PhaseController):
         if self.carry is not None:
             xy, v = self.carry.at(t)
             return Target(np.array([*xy, z]), np.array([*v, vz]), self.carry.yaw, 0.0)
-        m = object_motion(self.predictor.predict, t, self.predictor.headings)
+        m = self.predictor.motion(t)
         if self.yaws is not None and self._offset_at != self.predictor.n:  # new observations: a new estimate
             self.offset, self._offset_at = self.yaw_offset(self.predictor.predict), self.predictor.n
         yaw = nearest_equivalent(m.heading + self.offset, self.yaw, self.period)

@@ -19,7 +19,8 @@ import math
 import numpy as np
 
 from dgrasp.motion.odometry import STILL, BaseMotion
-from dgrasp.predict.derivatives import velocity
+from dgrasp.predict import derivatives
+from dgrasp.predict.derivatives import ObjectMotion, velocity
 
 SLOW = 0.01  # m/s: below this predicted speed an object's heading is its observed yaw
 
@@ -54,6 +55,22 @@ class RobotFrame:
     def to_world(self, points, ts) -> np.ndarray:
         """Points of this frame at times ts back in the table frame (m)."""
         return np.asarray(points, dtype=float) + self.base.offset(np.asarray(ts, dtype=float))
+
+    # -- the prediction's motion: every controller asks here (dgrasp.predict.derivatives computes it) -----------
+
+    def motion(self, t: float, own_heading: bool = True) -> ObjectMotion:
+        """The predicted object at trial time t (s): position (m) and velocity (m/s) in this frame, heading (rad) and
+        its rate; the heading the object's own (`headings`, where it has one) unless `own_heading` is False, then
+        that of its predicted motion in this frame."""
+        return derivatives.object_motion(self.predict, t, self.headings if own_heading else None)
+
+    def speed(self, t: float) -> float:
+        """The predicted speed at trial time t in this frame (m/s)."""
+        return derivatives.speed(self.predict, t)
+
+    def motion_headings(self, ts) -> np.ndarray:
+        """Direction of the predicted motion in this frame at times ts (rad)."""
+        return derivatives.headings(self.predict, ts)
 
     @property
     def headings(self):

@@ -126,6 +126,7 @@ def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
 
     from dgrasp.controllers import make_controller
     from dgrasp.controllers.interface import Observation, StepResult
+    from dgrasp.predict.frame import RobotFrame
     from dgrasp.predict.yaw import YawOffset
     from dgrasp.spec import load_spec
     from tests.conftest import EXPERIMENTS
@@ -137,7 +138,7 @@ def test_the_leading_side_is_judged_at_the_observed_yaws_own_time():
         ts = np.atleast_1d(ts)
         return r * np.stack([np.cos(omega * ts), np.sin(omega * ts)], axis=1)
 
-    controller.predictor = SimpleNamespace(predict=predict)
+    controller.predictor = RobotFrame(SimpleNamespace(predict=predict))  # a fixed base: the prediction itself
     controller.grasp = SimpleNamespace(angle=0.3)
     for side in (1, -1):  # the object's +s axis along the motion, or against it
         heading = omega * t_seen + np.pi / 2
