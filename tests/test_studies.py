@@ -21,8 +21,8 @@ ALL = PLAN.studies
 
 
 def _needs_pybullet_data(study) -> bool:
-    """A mesh or random_urdf object is found in pybullet_data's folder."""
-    return any(s in ("object.shape=mesh", "object.shape=random_urdf") for s in study.sets)
+    """A mesh object's URDF is looked up in pybullet_data's folder when the spec is checked."""
+    return "object.shape=mesh" in study.sets
 
 
 @pytest.mark.parametrize(
