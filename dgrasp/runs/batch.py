@@ -127,8 +127,9 @@ def run_batch(
     for result in runner.iter_jobs(jobs, workers, progress, timeout, backend, scheduler):
         point, trial = where[result.key]
         record = _record(point, trial, result)
-        if journal is not None:
-            journal.append(record)
+        if journal is not None and not journal.append(record):
+            note(f"trial {trial} of setting {point.config_hash} is in the journal already; not recorded twice")
+            continue
         records.append(record)
         if on_record is not None:
             on_record(record)

@@ -10,6 +10,7 @@ unterminated last line is a write the run did not finish: it is dropped and that
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from collections.abc import Collection
@@ -140,12 +141,28 @@ def error(s: Scan, trials: int) -> JournalError:
     return JournalError(f"{s.path}: line {first.line}: {first.why}{more}; {fix}")
 
 
+def valid_records(path: Path) -> tuple[int, int]:
+    """(records, lines) of a journal: how many of its whole, non-blank lines are well-formed records (of any
+    setting), and how many such lines it has."""
+    lines = [raw for raw in path.read_bytes().split(b"\n")[:-1] if raw.strip()]
+    good = 0
+    for raw in lines:
+        try:
+            good += malformed(json.loads(raw)) is None
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            pass
+    return good, len(lines)
+
+
 def finished(folder: Path) -> int:
-    """How many finished trials a folder holds: journal lines, else trials.csv rows."""
+    """How many finished trials a folder holds: the journal's well-formed records, else trials.csv's rows."""
     path = folder / NAME
     if path.is_file():
-        return sum(1 for line in path.read_bytes().split(b"\n") if line.strip())
-    csv = folder / "trials.csv"
+        return valid_records(path)[0]
+    return _csv_rows(folder / "trials.csv")
+
+
+def _csv_rows(csv: Path) -> int:
     if not csv.is_file():
         return 0
     try:
@@ -154,16 +171,41 @@ def finished(folder: Path) -> int:
         return 1 if csv.stat().st_size else 0
 
 
+def _refusal(folder: Path, configs: Collection[str], trials: int) -> JournalError | None:
+    """Why a plain run (no --resume, no --force) may not start in `folder`, suggesting only what would work."""
+    path = folder / NAME
+    if not path.is_file():
+        n = _csv_rows(folder / "trials.csv")
+        if not n:
+            return None
+        return JournalError(
+            f"{n} finished trials in {folder}'s trials.csv, with no journal ({NAME}) to resume from; "
+            "--force to start over"
+        )
+    good, lines = valid_records(path)
+    if not lines and not path.read_bytes().strip():
+        return None
+    if not good:
+        return JournalError(f"{path}: {lines or 1} lines, none a finished trial; --force to start over")
+    s = scan(path, configs, trials)
+    if not s.problems:
+        return JournalError(f"{good} finished trials in {folder}; --resume to continue, --force to start over")
+    return JournalError(
+        f"{good} finished trials in {folder}, and the journal cannot be resumed as it is ({error(s, trials)}); "
+        "--force to start over, or --resume --force to keep the good ones"
+    )
+
+
 def prepare(folder: Path, configs: Collection[str], trials: int, resume: bool, force: bool, write: bool = True):
     """Decide what a run into `folder` keeps, and (with `write`) set the journal up for it: a Prepared. Raises
     JournalError instead of destroying finished trials. Without `write` nothing is changed (a dry run)."""
     path = folder / NAME
     if not resume:
-        n = finished(folder)
-        if n and not force:
-            raise JournalError(f"{n} finished trials in {folder}; --resume to continue, --force to start over")
+        if not force and (refusal := _refusal(folder, configs, trials)) is not None:
+            raise refusal
         if not path.is_file():
             return Prepared([], [])
+        n = finished(folder)
         if write:
             os.replace(path, folder / BACKUP)
         verb = "is now" if write else "would become"
@@ -203,25 +245,62 @@ def _json_default(value):
 
 
 class Journal:
-    """The append-only writer: every record is flushed and fsynced before append() returns."""
+    """The append-only writer: each record is one write(2) of a whole line, fsynced before append() returns.
+
+    A trial already in the journal (this run's, or one another process appended) is refused at append time, so
+    the journal never holds a trial twice. A write that fails (a full disk) is cut back to the last whole line
+    before the error propagates, so the journal never ends in a torn line it wrote."""
 
     def __init__(self, path: Path):
         self.path = Path(path)
-        self._fh = None
+        self._fd: int | None = None
+        self._scanned = 0  # bytes of the file read for keys so far
+        self._keys: set[tuple[str, int]] = set()
 
     def open(self) -> Journal:
-        self._fh = open(self.path, "a", encoding="utf-8")
+        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        self._scanned, self._keys = 0, set()
         return self
 
-    def append(self, record: dict) -> None:
-        self._fh.write(dumps(record) + "\n")
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+    def append(self, record: dict) -> bool:
+        """Append `record` unless its trial is in the journal already; False when refused as a duplicate."""
+        self._catch_up()
+        key = (record["config"], record["trial"])
+        if key in self._keys:
+            return False
+        data = (dumps(record) + "\n").encode("utf-8")
+        size = os.fstat(self._fd).st_size
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(self._fd, view) :]
+            os.fsync(self._fd)
+        except OSError:
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, size)  # no torn line: the record is written whole or not at all
+            raise
+        self._keys.add(key)
+        return True
+
+    def _catch_up(self) -> None:
+        """Read the keys of every whole line written since the last look (by this process or another)."""
+        size = os.fstat(self._fd).st_size
+        if size <= self._scanned:
+            return
+        with open(self.path, "rb") as fh:
+            fh.seek(self._scanned)
+            data = fh.read(size - self._scanned)
+        end = data.rfind(b"\n") + 1
+        for raw in data[:end].split(b"\n"):
+            with contextlib.suppress(ValueError, TypeError, KeyError):
+                obj = json.loads(raw)
+                self._keys.add((obj["config"], obj["trial"]))
+        self._scanned += end
 
     def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
     def __enter__(self) -> Journal:
         return self.open()

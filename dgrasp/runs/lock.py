@@ -1,10 +1,11 @@
-"""One run per folder: an exclusive lock on DIR/run.lock, a small JSON file naming its holder (pid, host, command,
-start time).
+"""One run per folder: an exclusive flock(2) on the run folder itself, held through an open descriptor for the whole
+run, and DIR/run.lock, a small JSON file naming the holder (pid, host, command, start time).
 
-The lock is an flock(2) on the file, so the kernel drops it when the holder dies, however it dies; the file itself
-is removed on a clean release. A lock file that is still there but not held was left by a run that was killed: it
-is reported as stale and taken over. On a filesystem without flock the holder's pid is checked instead (same
-host only).
+The kernel drops the lock when the holder dies, however it dies, and no file operation can fake it: removing or
+replacing run.lock under a live run lets no second run in, because the lock is on the folder, not on the file.
+run.lock only says who holds it; it is removed on a clean release. A run.lock left in a folder nobody holds was
+left by a run that was killed: it is reported as stale and taken over. On a filesystem without flock the holder's
+pid in run.lock is checked instead (same host only).
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ class RunLock:
         self.folder, self.command = Path(folder), command
         self.path = self.folder / LOCK_NAME
         self.stale: Holder | None = None  # the holder of a stale lock taken over
-        self._fd: int | None = None
+        self._fd: int | None = None  # the folder, open and flocked while the run holds it
         self._created: list[Path] = []
 
     def __enter__(self) -> RunLock:
@@ -89,55 +90,58 @@ class RunLock:
     def acquire(self) -> RunLock:
         try:
             self._created = _make_dirs(self.folder)
-            fd, previous = self._lock()
-            me = Holder.me(self.command)
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, (json.dumps(asdict(me)) + "\n").encode(), 0)
+            fd = self._lock()
         except OSError as exc:
             self._remove_created()
-            raise LockError(f"{self.folder}: cannot create or lock the run folder ({exc.strerror or exc})") from None
+            raise _cannot(self.folder, exc) from None
         except BaseException:
             self._remove_created()
+            raise
+        try:
+            previous = _read(self.path)
+            _write_holder(self.path, Holder.me(self.command))
+        except BaseException as exc:
+            os.close(fd)
+            self._remove_created()
+            if isinstance(exc, OSError):
+                raise _cannot(self.folder, exc) from None
             raise
         self._fd = fd
         self.stale = Holder.parse(previous) if previous.strip() else None
         return self
 
-    def _lock(self) -> tuple[int, str]:
-        """Open and lock the lock file; retry when the file was replaced between open and lock."""
-        for _ in range(10):
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+    def _lock(self) -> int:
+        """Open the folder and flock it, or (no flock on this filesystem) check run.lock's holder."""
+        fd = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise _held(self.folder) from None
+        except OSError as exc:
+            if exc.errno not in _NO_LOCKS:
                 os.close(fd)
-                check_free(self.folder)  # raises LockError naming the holder
-                continue
-            except OSError as exc:
-                if exc.errno not in _NO_LOCKS:
-                    os.close(fd)
-                    raise
-                return fd, self._no_flock(fd)
-            if _same_file(fd, self.path):
-                return fd, _read(fd)
-            os.close(fd)
-        raise LockError(f"{self.folder}: could not lock {LOCK_NAME} (it keeps being replaced)")
+                raise
+            holder = Holder.parse(_read(self.path))
+            if holder is not None and holder.pid != os.getpid() and holder.alive() is not False:
+                os.close(fd)
+                raise LockError(
+                    f"{self.folder}: in use by another dgrasp run ({holder.describe()}); wait for it"
+                ) from None
+        return fd
 
-    def _no_flock(self, fd: int) -> str:
-        """A filesystem without flock: refuse when the recorded holder still runs on this host."""
-        previous = _read(fd)
-        holder = Holder.parse(previous)
-        if holder is not None and holder.pid != os.getpid() and holder.alive() is not False:
-            os.close(fd)
-            raise LockError(f"{self.folder}: in use by another dgrasp run ({holder.describe()}); wait for it")
-        return previous
+    def held(self) -> bool:
+        """Whether this lock still holds the folder at its path (False once released, or if the folder was
+        removed or replaced under the run)."""
+        return self._fd is not None and _same_file(self._fd, self.folder)
 
     def release(self) -> None:
         if self._fd is None:
             return
         try:
-            if _same_file(self._fd, self.path):
-                self.path.unlink()
+            holder = Holder.parse(_read(self.path))
+            if holder is not None and holder.pid == os.getpid() and self.held():
+                self.path.unlink(missing_ok=True)
         finally:
             os.close(self._fd)
             self._fd = None
@@ -154,19 +158,26 @@ class RunLock:
         self._created = []
 
 
+def _cannot(folder: Path, exc: OSError) -> LockError:
+    return LockError(f"{folder}: cannot create or lock the run folder ({exc.strerror or exc})")
+
+
+def _held(folder: Path) -> LockError:
+    holder = Holder.parse(_read(Path(folder) / LOCK_NAME))
+    who = holder.describe() if holder else "an unknown process"
+    return LockError(f"{folder}: in use by another dgrasp run ({who}); wait for it or use another --out")
+
+
 def check_free(folder: str | Path) -> None:
     """Raise LockError if another run holds `folder` now (a probe that writes nothing)."""
-    path = Path(folder) / LOCK_NAME
     try:
-        fd = os.open(path, os.O_RDONLY)
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     except OSError:
         return
     try:
         fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
     except BlockingIOError:
-        holder = Holder.parse(_read(fd))
-        who = holder.describe() if holder else "an unknown process"
-        raise LockError(f"{folder}: in use by another dgrasp run ({who}); wait for it or use another --out") from None
+        raise _held(Path(folder)) from None
     except OSError:
         return
     finally:
@@ -191,11 +202,21 @@ def _make_dirs(folder: Path) -> list[Path]:
     return created
 
 
-def _read(fd: int) -> str:
+def _read(path: Path) -> str:
+    """run.lock's text ('' when absent or unreadable; at most 4 KiB)."""
     try:
-        return os.pread(fd, 4096, 0).decode("utf-8", "replace")
+        with open(path, "rb") as fh:
+            return fh.read(4096).decode("utf-8", "replace")
     except OSError:
         return ""
+
+
+def _write_holder(path: Path, holder: Holder) -> None:
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+    try:
+        os.write(fd, (json.dumps(asdict(holder)) + "\n").encode())
+    finally:
+        os.close(fd)
 
 
 def _same_file(fd: int, path: Path) -> bool:

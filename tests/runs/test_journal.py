@@ -101,8 +101,9 @@ def test_a_plain_rerun_refuses_to_destroy_finished_trials(tmp_path):
 
 def test_a_folder_with_only_trials_csv_is_protected_too(tmp_path):
     (tmp_path / "trials.csv").write_text("trial,success\n0,True\n1,False\n")
-    with pytest.raises(JournalError, match="2 finished trials"):
+    with pytest.raises(JournalError, match=r"2 finished trials .*no journal.*; --force to start over$") as refused:
         journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    assert "--resume" not in str(refused.value)  # --resume would be refused: it is not suggested
     with pytest.raises(JournalError, match="no journal"):
         journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
 
@@ -113,3 +114,31 @@ def test_a_dry_look_changes_nothing(tmp_path):
     prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=True, write=False)
     assert [r["trial"] for r in prepared.records] == [0, 1]
     assert path.read_bytes() == before and not (tmp_path / journal.BACKUP).exists()
+
+
+def test_the_rerun_refusal_counts_valid_records_not_lines(tmp_path):
+    write(tmp_path, "garbage")
+    with pytest.raises(JournalError, match=r"1 lines, none a finished trial; --force to start over$"):
+        journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    write(tmp_path, record(0), "garbage", "[1, 2]", record(1))
+    with pytest.raises(JournalError, match=r"^2 finished trials .*cannot be resumed as it is.*line 2") as refused:
+        journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    assert "--resume to continue" not in str(refused.value)  # a bare --resume would be refused
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=True, write=False)  # what it suggests works
+    assert [r["trial"] for r in prepared.records] == [0, 1]
+
+
+def test_an_empty_journal_protects_nothing(tmp_path):
+    write(tmp_path, end="")
+    assert journal.prepare(tmp_path, {A}, 3, resume=False, force=False).records == []
+
+
+def test_append_refuses_a_trial_already_in_the_journal_by_any_writer(tmp_path):
+    path = tmp_path / journal.NAME
+    with journal.Journal(path) as mine:
+        assert mine.append(record(0))
+        assert not mine.append(record(0))
+        with open(path, "a") as other:  # another process appends trial 1 behind this writer's back
+            other.write(json.dumps(record(1)) + "\n")
+        assert not mine.append(record(1)) and mine.append(record(1, config=B))
+    assert [(r["config"], r["trial"]) for r in journal.scan(path, {A, B}, 3).records] == [(A, 0), (A, 1), (B, 1)]

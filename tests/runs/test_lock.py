@@ -94,3 +94,26 @@ def test_a_folder_that_cannot_be_created_is_bad_input_and_leaves_nothing(tmp_pat
     with pytest.raises(LockError, match="cannot create or lock"):
         RunLock(blocker / "run").acquire()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_removing_the_lock_file_under_a_live_run_lets_no_second_run_in(tmp_path):
+    """The lock is on the folder, held by the holder's open descriptor: deleting or replacing run.lock fakes nothing."""
+    folder = tmp_path / "run"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD.format(folder=str(folder))], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        (folder / LOCK_NAME).unlink()
+        with pytest.raises(LockError, match="in use by another dgrasp run"):
+            RunLock(folder).acquire()
+        with pytest.raises(LockError, match="in use by another dgrasp run"):
+            check_free(folder)
+        (folder / LOCK_NAME).write_text(json.dumps(Holder(dead_pid(), socket.gethostname(), "x", "").__dict__))
+        with pytest.raises(LockError, match="in use by another dgrasp run"):
+            RunLock(folder).acquire()
+    finally:
+        holder.kill()
+        holder.wait()
+    with RunLock(folder):
+        pass
