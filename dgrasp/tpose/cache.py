@@ -1,7 +1,8 @@
 """Where the planner's t_pose tables come from: a file named by `planner.tpose_table` (checked against the spec),
 or a table measured once and kept in the cache folder under its key (`$DGRASP_CACHE/tpose/`, default
 `~/.cache/dgrasp/tpose/`): `tpose-<key>.csv` along the pre-grasp line, `plane-<key>.csv` over the table plane, each
-with its key (`.json`). A corrupt cached line table is reported and measured again.
+with its key (`.json`). Every table passes dgrasp.tpose.checks before a planner reads it: a cached table that fails
+(damaged, truncated, edited) is reported in one line and measured again; a named file that fails is refused.
 
 `table_for(spec)` is what a trial reads; `check_tables` and `prepare_tables` are what a batch does before its run
 folder exists (check every table file it names, then build what is missing, in worker processes).
@@ -21,8 +22,8 @@ import pandas as pd
 from dgrasp.errors import note
 from dgrasp.files import atomic_write_csv, atomic_write_json, atomic_write_text, writable_parent
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
+from dgrasp.tpose import checks, sweep
 from dgrasp.tpose import plane as planes
-from dgrasp.tpose import sweep
 from dgrasp.tpose.lookup import TPosePlane, TPoseTable
 
 
@@ -43,8 +44,13 @@ def cached_path(spec: ExperimentSpec) -> Path:
 
 
 def line_path(spec: ExperimentSpec) -> Path:
-    """The cache file of `spec`'s auto-built t_pose(y) line table."""
-    return cache_dir() / "tpose" / f"tpose-{key_hash(sweep.table_key(spec))}.csv"
+    """The cache file of `spec`'s auto-built t_pose(y) line table: named by its key, and by its y points where a
+    narrower table (scene.table_y) clips them (so two specs that differ only there never share a file)."""
+    key = sweep.table_key(spec)
+    ys = sweep.auto_ys(spec)
+    if not np.array_equal(ys, sweep.auto_ys(None)):
+        key = {**key, "ys": [float(ys[0]), float(ys[-1]), len(ys)]}
+    return cache_dir() / "tpose" / f"tpose-{key_hash(key)}.csv"
 
 
 def plane_path(spec: ExperimentSpec) -> Path:
@@ -67,29 +73,35 @@ def line_table(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> 
     (a corrupt cache file is reported and built again)."""
     key = sweep.table_key(spec)
     if spec.planner.tpose_table != "auto":
-        return load_table(Path(spec.planner.tpose_table), key)
+        return load_table(Path(spec.planner.tpose_table), key, spec.scene.table_y)
     path = line_path(spec)
     if path.is_file():
         try:
-            return load_table(path, key)
+            return load_table(path, key, spec.scene.table_y, sweep.auto_ys(spec))
         except SpecError as exc:
             note(f"{path}: a corrupt cached t_pose table ({exc.message}); building it again")
     frame = sweep.run_sweep(spec, sweep.auto_ys(spec), workers=workers, progress=progress)
     atomic_write_csv(path, frame)
     atomic_write_json(path.with_suffix(".json"), key)
-    atomic_write_text(path.parent / f"tpose-{key_hash(key)}.spec.yaml", spec_to_yaml(spec))
-    return load_table(path, key)
+    atomic_write_text(path.with_suffix(".spec.yaml"), spec_to_yaml(spec))
+    return load_table(path, key, spec.scene.table_y, sweep.auto_ys(spec))
 
 
-def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
-    """Read a tpose.csv; if expected_key is given, the table's key (tpose.json beside it, or the spec.yaml of its
-    run folder) must match it. Raises SpecError naming planner.tpose_table."""
+def load_table(
+    path: Path,
+    expected_key: dict | None = None,
+    y_range: Sequence[float] = (-np.inf, np.inf),
+    expected_y: np.ndarray | None = None,
+) -> TPoseTable:
+    """Read a tpose.csv and check it (dgrasp.tpose.checks.line_points: its y inside `y_range`, or equal to
+    `expected_y`); if expected_key is given, the table's key (tpose.json beside it, or the spec.yaml of its run
+    folder) must match it. Raises SpecError naming planner.tpose_table."""
     path = Path(path)
     if path.is_dir():
         raise SpecError(str(path), "planner.tpose_table", "is a folder; expected a tpose.csv file")
     if not path.is_file():
         raise SpecError(str(path), "planner.tpose_table", "no such t_pose table file")
-    table = _read_table(path)
+    table = _read_table(path, y_range, checks.max_t_pose(expected_key or {}), expected_y)
     if expected_key is not None:
         key = _read_key(path)
         if key is None:
@@ -103,29 +115,14 @@ def load_table(path: Path, expected_key: dict | None = None) -> TPoseTable:
     return TPoseTable(table.y, table.t_pose, expected_key or {})
 
 
-def _read_table(path: Path) -> TPoseTable:
-    """The (y, t_pose) points of a tpose.csv, checked: numbers, distinct finite y, t_pose ≥ 0 where reachable."""
-
-    def bad(why: str) -> SpecError:
-        return SpecError(str(path), "planner.tpose_table", f"not a usable tpose.csv ({why})")
-
+def _read_table(path: Path, y_range: Sequence[float], max_t: float, expected_y: np.ndarray | None) -> TPoseTable:
+    """The (y, t_pose) points of a tpose.csv, checked (dgrasp.tpose.checks.line_points)."""
     try:
         frame = pd.read_csv(path)
+        y, t = checks.line_points(frame, y_range, max_t, expected_y)
     except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
-        raise bad(type(exc).__name__) from None
-    missing = [c for c in ("y", "reachable", "t_pose_actual") if c not in frame.columns]
-    if missing:
-        raise bad(f"no column {', '.join(missing)}")
-    reachable = frame["reachable"]
-    if reachable.dtype != bool and not (pd.api.types.is_integer_dtype(reachable) and reachable.isin([0, 1]).all()):
-        raise bad("reachable is not True/False")
-    y = pd.to_numeric(frame["y"], errors="coerce").to_numpy(dtype=float)
-    t = pd.to_numeric(frame["t_pose_actual"], errors="coerce").to_numpy(dtype=float)
-    t = np.where(reachable.to_numpy(dtype=bool), t, np.nan)
-    if len(y) < 2 or not np.isfinite(y).all() or len(np.unique(y)) != len(y):
-        raise bad("y must be at least 2 distinct numbers")
-    if np.any(t < 0) or not np.isfinite(t).any() or np.isinf(t).any():
-        raise bad("t_pose_actual must be ≥ 0 s where reachable, and some point reachable")
+        why = str(exc).splitlines()[0] if isinstance(exc, ValueError) and str(exc) else type(exc).__name__
+        raise SpecError(str(path), "planner.tpose_table", f"not a usable tpose.csv ({why})") from None
     return TPoseTable.from_points(y, t)
 
 
@@ -155,11 +152,38 @@ def plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPose
     key = planes.plane_key(spec)
     path = plane_path(spec)
     if path.is_file():
-        return planes.from_frame(pd.read_csv(path), key)
+        try:
+            return read_plane(path, spec)
+        except SpecError as exc:
+            note(f"{path}: a corrupt cached t_pose plane ({exc.message}); building it again")
     built = planes.build_plane(spec, workers, progress)
     atomic_write_csv(path, planes.to_frame(built))
     atomic_write_json(path.with_suffix(".json"), key)
     return built
+
+
+def read_plane(path: Path, spec: ExperimentSpec) -> TPosePlane:
+    """A plane-*.csv, checked against the grid of `spec` (dgrasp.tpose.checks.plane_grid). Raises SpecError."""
+    try:
+        return planes.from_frame(pd.read_csv(path), spec)
+    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
+        why = str(exc).splitlines()[0] if isinstance(exc, ValueError) and str(exc) else type(exc).__name__
+        raise SpecError(str(path), "planner.tpose_table", f"not a usable t_pose plane ({why})") from None
+
+
+def _usable_cache(spec: ExperimentSpec) -> bool:
+    """Whether the cache holds a table of `spec` that passes its checks (one that fails is built again)."""
+    path = cached_path(spec)
+    if not path.is_file():
+        return False
+    try:
+        if planes.uses_plane(spec):
+            read_plane(path, spec)
+        else:
+            load_table(path, sweep.table_key(spec), spec.scene.table_y, sweep.auto_ys(spec))
+    except SpecError:
+        return False
+    return True
 
 
 # -- the tables of a batch ---------------------------------------------------------------------------------------
@@ -180,8 +204,8 @@ def check_tables(specs: Sequence[ExperimentSpec]) -> list[Path]:
     missing = []
     for spec in distinct_tables(specs):
         if spec.planner.tpose_table != "auto":
-            load_table(Path(spec.planner.tpose_table), sweep.table_key(spec))
-        elif not cached_path(spec).is_file():
+            load_table(Path(spec.planner.tpose_table), sweep.table_key(spec), spec.scene.table_y)
+        elif not _usable_cache(spec):
             missing.append(cached_path(spec))
     if missing:
         writable_parent(missing[0].parent, "cache")
@@ -193,7 +217,7 @@ def prepare_tables(specs: Sequence[ExperimentSpec], workers: int | None = None) 
     from dgrasp.jobs import rich_progress
 
     for spec in distinct_tables(specs):
-        if spec.planner.tpose_table == "auto" and not cached_path(spec).is_file() and not planes.uses_plane(spec):
+        if spec.planner.tpose_table == "auto" and not _usable_cache(spec) and not planes.uses_plane(spec):
             with rich_progress(f"t_pose table for {spec.robot} (cached)", 0) as bar:
                 table_for(spec, workers=workers, progress=bar)
         else:

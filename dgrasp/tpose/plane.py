@@ -20,6 +20,7 @@ import pandas as pd
 from dgrasp.jobs import Job, run_jobs
 from dgrasp.spec import ExperimentSpec
 from dgrasp.spec.path_section import ROBOT_BASE_XY
+from dgrasp.tpose.checks import plane_grid
 from dgrasp.tpose.lookup import TPosePlane
 from dgrasp.tpose.sweep import table_key
 
@@ -93,10 +94,10 @@ def to_frame(plane: TPosePlane) -> pd.DataFrame:
     )
 
 
-def from_frame(frame: pd.DataFrame, key: dict) -> TPosePlane:
-    xs, ys, yaws = (np.unique(frame[c].to_numpy()) for c in ("x", "y", "yaw"))
-    t = frame["t_pose"].to_numpy().reshape(len(xs), len(ys), len(yaws))
-    return TPosePlane(xs, ys, yaws, t, key)
+def from_frame(frame: pd.DataFrame, spec: ExperimentSpec) -> TPosePlane:
+    """The plane of `spec` from its to_frame() frame, checked against the grid of `spec` (ValueError)."""
+    xs, ys, yaws, near = grid(spec)
+    return plane_grid(frame, xs, ys, yaws, near, plane_key(spec))
 
 
 def uses_plane(spec: ExperimentSpec) -> bool:

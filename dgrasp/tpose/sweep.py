@@ -66,9 +66,10 @@ def table_key(spec: ExperimentSpec) -> dict:
     }
 
 
-def auto_ys(spec: ExperimentSpec) -> np.ndarray:
-    """The y values of an auto-built table (m): AUTO_RANGE in AUTO_STEP steps, within the table."""
-    lo, hi = spec.scene.table_y
+def auto_ys(spec: ExperimentSpec | None) -> np.ndarray:
+    """The y values of an auto-built table (m): AUTO_RANGE in AUTO_STEP steps, within the table (spec None: the
+    whole AUTO_RANGE)."""
+    lo, hi = spec.scene.table_y if spec is not None else (-np.inf, np.inf)
     y_start, y_end = min(AUTO_RANGE[0], hi), max(AUTO_RANGE[1], lo)
     return np.round(np.arange(y_start, y_end - AUTO_STEP / 2, -AUTO_STEP), 6)
 
