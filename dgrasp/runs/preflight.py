@@ -8,11 +8,13 @@ import importlib.util
 import json
 import os
 import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from dgrasp.errors import InputError
+from dgrasp.errors import InputError, note
 from dgrasp.files import writable_parent
 from dgrasp.spec import ExperimentSpec, SpecError
 
@@ -30,7 +32,9 @@ RUN_FILES = (
     "tpose.json",
     "trace.csv",
 )
-SCHEDULER_TIMEOUT_S = 5.0
+SCHEDULER_TIMEOUT_S = 5.0  # for the TCP connection to a --scheduler (s)
+SCHEDULER_HANDSHAKE_S = 3.0  # for its Dask handshake and identity reply, once connected (s)
+PROBE_IMPORT_S = 60.0  # what the probe process may spend starting and importing distributed (s; ~1 s warm)
 DASK_PORT = 8786
 
 
@@ -83,8 +87,13 @@ def use_cache(cli_value: Path | None) -> Path:
     return root
 
 
-def check_scheduler(backend: str, scheduler: str | None, timeout: float = SCHEDULER_TIMEOUT_S) -> None:
-    """--backend dask needs the dask extra; a --scheduler must answer on its TCP port within `timeout` s."""
+def check_scheduler(
+    backend: str, scheduler: str | None, timeout: float = SCHEDULER_TIMEOUT_S, handshake: float = SCHEDULER_HANDSHAKE_S
+) -> None:
+    """--backend dask needs the dask extra; a --scheduler must answer on its TCP port within `timeout` s and then
+    be a Dask scheduler: Dask's handshake and an `identity` reply of type Scheduler within `handshake` s. The
+    handshake runs in a child process (dgrasp.runs.scheduler_probe) with capped memory, so a peer that speaks
+    another protocol, or none, costs at most `handshake` s and no memory here."""
     if backend != "dask":
         if scheduler:
             raise InputError(f"--scheduler {scheduler}: only with --backend dask")
@@ -105,6 +114,47 @@ def check_scheduler(backend: str, scheduler: str | None, timeout: float = SCHEDU
     except (OSError, ValueError) as exc:
         why = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
         raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers at {host}:{port} ({why})") from None
+    reply = _probe_scheduler(scheduler, handshake)
+    if "error" in reply:
+        why = reply["error"]
+        raise InputError(
+            f"--scheduler {scheduler}: {host}:{port} accepts connections but is not a Dask scheduler ({why})"
+        )
+    if reply.get("type") != "Scheduler":
+        what = f"a Dask {reply['type']}" if reply.get("type") else "not a Dask scheduler"
+        raise InputError(f"--scheduler {scheduler}: {host}:{port} is {what}; give the scheduler's address")
+    if reply.get("n_workers") == 0:
+        note(f"--scheduler {scheduler}: the scheduler has no workers yet; trials wait until one joins")
+
+
+def _probe_scheduler(address: str, handshake: float) -> dict:
+    """The child probe's answer for `address` ({"type", "n_workers"} or {"error"}); it is killed after the import
+    allowance plus `handshake` s."""
+    import dgrasp
+
+    root = str(Path(dgrasp.__file__).resolve().parent.parent)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+    command = [sys.executable, "-m", "dgrasp.runs.scheduler_probe", address, repr(float(handshake))]
+    try:
+        done = subprocess.run(
+            command,
+            capture_output=True,
+            text=True,
+            timeout=PROBE_IMPORT_S + handshake,
+            env=env,
+            stdin=subprocess.DEVNULL,
+        )
+    except subprocess.TimeoutExpired:
+        return {"error": f"no Dask handshake within {PROBE_IMPORT_S + handshake:g} s"}
+    lines = done.stdout.strip().splitlines()
+    try:
+        reply = json.loads(lines[-1]) if lines else None
+    except ValueError:
+        reply = None
+    if not isinstance(reply, dict):
+        last = (done.stderr.strip().splitlines() or [f"exit status {done.returncode}"])[-1]
+        return {"error": f"the probe failed: {last[:200]}"}
+    return reply
 
 
 def check_controller(spec: ExperimentSpec, source: str) -> None:
