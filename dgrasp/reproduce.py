@@ -18,8 +18,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from dgrasp import jobs as runner
 from dgrasp.errors import InputError
 from dgrasp.render import pictures
@@ -27,7 +25,7 @@ from dgrasp.report import plots
 from dgrasp.report import readme as report
 from dgrasp.runs import batch as evaluate
 from dgrasp.runs.measurements import sweep_to_folder
-from dgrasp.spec import load_spec
+from dgrasp.spec import SpecError, load_spec, parse_yaml
 from dgrasp.tpose import sweep
 
 EXPERIMENTS = Path("experiments")
@@ -98,9 +96,11 @@ def _record(cls, item, where: str, path: Path = STUDIES_FILE):
 def read_studies(path: Path = STUDIES_FILE) -> Studies:
     """Every study of experiments/studies.yaml, checked: known keys, tiers, at least MIN_TRIALS trials."""
     try:
-        data = yaml.safe_load(path.read_text())
+        data = parse_yaml(path.read_text(), str(path))  # YAML 1.2, as a spec is read
         return _studies(data, path)
-    except (OSError, yaml.YAMLError) as exc:
+    except SpecError as exc:
+        raise InputError(str(exc)) from None
+    except OSError as exc:
         raise InputError(f"{path}: {type(exc).__name__}: {exc}".splitlines()[0]) from None
     except (KeyError, TypeError, AttributeError) as exc:
         raise InputError(f"{path}: a section is missing or malformed ({type(exc).__name__}: {exc})") from None

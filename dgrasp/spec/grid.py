@@ -79,7 +79,7 @@ def _point(text: str, keys: tuple[str, ...], source: str) -> tuple:
     parts = [text] if len(keys) == 1 else _split_at(text, ",")
     if len(parts) != len(keys) or any(not part.strip() for part in parts):
         raise SpecError(source, keys[0], f"{text.strip()!r}: expected one value per key, {len(keys)} comma-separated")
-    return tuple(parse_yaml(part, source) for part in parts)
+    return tuple(parse_yaml(part, source, key) for part, key in zip(parts, keys, strict=True))
 
 
 def _split_at(raw: str, sep: str) -> list[str]:

@@ -11,20 +11,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Union, get_args, get_origin
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from dgrasp.spec.path_section import PATH_MODELS
 from dgrasp.spec.profile_section import PROFILE_MODELS
 from dgrasp.spec.schema import ExperimentSpec
 from dgrasp.spec.types import SpecError
-from dgrasp.spec.yamlio import parse_yaml
+from dgrasp.spec.yamlio import dump_yaml, parse_yaml
 
 MAX_SPEC_BYTES = 256 * 1024  # a spec is a few hundred bytes; YAML parsing is ~1 s per MB
 
 
 def read_spec_file(path: str | Path) -> dict:
-    """Read a spec file into a plain dict (not yet validated); files over MAX_SPEC_BYTES are refused."""
+    """Read a spec file into a plain dict (not yet validated); files over MAX_SPEC_BYTES, and files that hold no
+    keys (empty, only comments, `---` or `null`: every default would run silently), are refused."""
     p = Path(path)
     if not p.exists():
         raise SpecError(str(p), "", "no such file")
@@ -39,8 +39,8 @@ def read_spec_file(path: str | Path) -> dict:
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(str(p), "", f"cannot be read ({exc.__class__.__name__})") from None
     data = parse_yaml(text, str(p))
-    if data is None:
-        return {}
+    if data is None or data == {}:  # an empty file, only comments, `---`, `null` or `{}`
+        raise SpecError(str(p), "", "holds no keys (empty or only comments); a spec names at least its `name`")
     if not isinstance(data, dict):
         raise SpecError(str(p), "", f"the top level must be a mapping of keys, got {type(data).__name__}")
     return data
@@ -53,7 +53,7 @@ def apply_override(data: dict, assignment: str) -> dict:
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
         raise SpecError(source, key, "expected KEY=VALUE with a dotted key, e.g. path.speed=0.3")
-    value = parse_yaml(raw, source) if raw.strip() else None
+    value = parse_yaml(raw, source, key) if raw.strip() else None
     if isinstance(value, dict):
         raise SpecError(source, key, "the value must be a scalar or a list, not a mapping")
     parts = key.split(".")
@@ -233,7 +233,7 @@ def _absolute_table(data: dict, base: Path) -> dict:
 
 def spec_to_yaml(spec: ExperimentSpec) -> str:
     """The resolved spec as YAML; loading it back gives an equal spec."""
-    return yaml.safe_dump(_plain(spec.model_dump(mode="python")), sort_keys=False, allow_unicode=True)
+    return dump_yaml(_plain(spec.model_dump(mode="python")))
 
 
 def _plain(data: Any) -> Any:

@@ -1,4 +1,7 @@
-"""YAML as dgrasp reads it: YAML 1.2 scalars (1e3 is a float, `no` is a string) and no duplicate keys."""
+"""YAML as dgrasp reads it: the YAML 1.2 core schema (1e3 is a float, `no` a string, 0o10 an octal 8), no duplicate
+keys, and no YAML 1.1 reading that would change a value silently: an integer with a leading zero (YAML 1.1's octal,
+010 = 8; YAML 1.2's decimal, 010 = 10) is refused with its key; `1_000`, `1:30` and `2001-12-14` are strings (the
+schema then refuses them where it wants a number); `yes`/`on` are strings; `<<` and `=` are plain keys."""
 
 from __future__ import annotations
 
@@ -9,25 +12,57 @@ import yaml
 
 from dgrasp.spec.types import SpecError
 
+# The YAML 1.2 core schema's implicit scalars (yaml.org/spec/1.2.2, 10.3.2), and the one YAML 1.1 form refused.
+CORE_SCALARS = {
+    "tag:yaml.org,2002:null": (r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+    "tag:yaml.org,2002:bool": (r"^(?:true|True|TRUE|false|False|FALSE)$", list("tTfF")),
+    "tag:yaml.org,2002:int": (r"^(?:[-+]?(?:0|[1-9][0-9]*)|0o[0-7]+|0x[0-9a-fA-F]+)$", list("-+0123456789")),
+    "tag:yaml.org,2002:float": (
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        list("-+0123456789."),
+    ),
+}
+LEADING_ZERO_TAG = "tag:dgrasp,2024:leading-zero"  # 010, -007: octal in YAML 1.1, decimal in YAML 1.2
+LEADING_ZERO = r"^[-+]?0[0-9]+$"
+
 
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys and resolves scalars as YAML 1.2 does."""
+    """SafeLoader that rejects duplicate keys and resolves scalars by the YAML 1.2 core schema."""
 
 
-_StrictLoader.yaml_implicit_resolvers = {
-    first: [(tag, rx) for tag, rx in resolvers if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
-    ),
-    list("-+0123456789."),
-)
+class LeadingZero(str):
+    """An integer written with a leading zero, kept as its text until the walk after parsing names its key."""
+
+
+_StrictLoader.yaml_implicit_resolvers = {}
+_StrictLoader.add_implicit_resolver(LEADING_ZERO_TAG, re.compile(LEADING_ZERO), list("-+0"))  # before float's
+for _tag, (_rx, _first) in CORE_SCALARS.items():
+    _StrictLoader.add_implicit_resolver(_tag, re.compile(_rx), _first)
+
+
+def _construct_int(loader: _StrictLoader, node: yaml.ScalarNode) -> int:
+    text = loader.construct_scalar(node)
+    sign, digits = (-1, text[1:]) if text[0] == "-" else (1, text.lstrip("+"))
+    base = 16 if digits.startswith("0x") else 8 if digits.startswith("0o") else 10
+    return sign * int(digits[2:] if base != 10 else digits, base)
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_StrictLoader.add_constructor(LEADING_ZERO_TAG, lambda loader, node: LeadingZero(loader.construct_scalar(node)))
+_StrictLoader.add_constructor("tag:yaml.org,2002:timestamp", yaml.SafeLoader.construct_yaml_str)
+
+
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper that quotes every string a YAML 1.1 or a YAML 1.2 reader would take for another type."""
+
+
+for _tag, (_rx, _first) in CORE_SCALARS.items():
+    _Dumper.add_implicit_resolver(_tag, re.compile(_rx), _first)
+
+
+def dump_yaml(data: Any) -> str:
+    """`data` as YAML that dgrasp's reader (and a YAML 1.1 reader) loads back equal."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
 
 
 class _DuplicateKey(yaml.MarkedYAMLError):
@@ -51,8 +86,9 @@ MAX_DEPTH = 12  # nesting of mappings and lists; a spec needs 3
 MAX_FLOW_DEPTH = 64  # brackets deeper than this are refused before parsing (PyYAML is quadratic in them)
 
 
-def parse_yaml(text: str, source: str) -> Any:
-    """Parse YAML text strictly; raise SpecError naming `source` and the line (or the nesting, if too deep)."""
+def parse_yaml(text: str, source: str, key: str = "") -> Any:
+    """Parse YAML text strictly; raise SpecError naming `source` and the line (or the nesting, if too deep), or the
+    dotted key (below `key`, the key the text is the value of) of an integer written with a leading zero."""
     if _flow_depth(text) > MAX_FLOW_DEPTH:
         raise SpecError(source, "", f"nested too deeply (a spec has at most {MAX_DEPTH} levels)")
     try:
@@ -68,7 +104,39 @@ def parse_yaml(text: str, source: str) -> Any:
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError(source, "", f"{where}not valid YAML ({problem})") from None
     _height(data, source, 0, {}, set())
+    _no_leading_zero(data, source, key, set())
     return data
+
+
+def _no_leading_zero(node: Any, source: str, key: str, seen: set[int], item: str = "") -> None:
+    """SpecError at the first LeadingZero under `node` (dotted key `key`); aliased nodes are walked once."""
+    if isinstance(node, LeadingZero):
+        sign, digits = ("-" if node.startswith("-") else ""), node.lstrip("+-")
+        octal = set(digits) <= set("01234567") and int(digits, 8) != int(digits)
+        readings = (
+            f"YAML 1.1 reads it as octal {sign}{int(digits, 8)}, YAML 1.2 as {sign}{int(digits)}; " if octal else ""
+        )
+        raise SpecError(
+            source,
+            key,
+            f"{item}{node}: an integer with a leading zero is ambiguous ({readings}write {sign}{int(digits)}"
+            + (f" or {sign}0o{digits.lstrip('0')}" if octal else "")
+            + ", or quote it for a string)",
+        )
+    if not isinstance(node, dict | list) or id(node) in seen:
+        return
+    seen.add(id(node))
+    if isinstance(node, dict):
+        for k, v in node.items():
+            if isinstance(k, LeadingZero):
+                _no_leading_zero(k, source, key, seen)
+            _no_leading_zero(v, source, f"{key}.{k}" if key else str(k), seen)
+    else:  # a scalar item is named as pydantic names it ("item 1: "), a mapping item by its index (key[1].sub)
+        for i, v in enumerate(node):
+            if isinstance(v, dict | list):
+                _no_leading_zero(v, source, f"{key}[{i}]", seen)
+            else:
+                _no_leading_zero(v, source, key, seen, f"item {i}: ")
 
 
 def _flow_depth(text: str) -> int:

@@ -155,8 +155,11 @@ def test_scientific_delta_is_a_number(write_spec):
     assert load_spec(write_spec("predictor: {delta: 1e4}")).predictor.delta == 1e4
 
 
-def test_empty_file_gives_defaults(write_spec):
-    assert load_spec(write_spec("")) == ExperimentSpec()
+def test_a_spec_with_no_keys_is_refused(write_spec):
+    for text in ("", "# only a comment\n\n   # another\n", "---\n", "--- # c\n...\n", "null\n", "~", "{}\n"):
+        with pytest.raises(SpecError, match="holds no keys") as err:
+            load_spec(write_spec(text))
+        assert err.value.source.endswith("spec.yaml") and "\n" not in str(err.value)
 
 
 def test_overrides_are_typed_and_validated(write_spec):
