@@ -6,11 +6,26 @@ print as one line and leave nothing written.
 
 from __future__ import annotations
 
+import errno
 import sys
 
 
 class InputError(ValueError):
     """Bad input outside the spec: an option, an output folder, a journal, a lock. Its message is one line."""
+
+
+# errno values that mean the storage failed (full, over quota, too large, read-only, failing), not dgrasp
+STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
+
+
+def is_storage_error(exc: BaseException) -> bool:
+    """Whether `exc` is an OSError of the disk itself (STORAGE_ERRNOS)."""
+    return isinstance(exc, OSError) and exc.errno in STORAGE_ERRNOS
+
+
+class StorageError(Exception):
+    """A run stopped because its disk failed (full, over quota, read-only): one line saying what was kept and how
+    to go on (exit 1)."""
 
 
 def note(message: str) -> None:

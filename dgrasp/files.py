@@ -3,6 +3,7 @@ usual permissions (readable by group and others as the umask allows)."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
@@ -38,12 +39,34 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         raise
 
 
+def overwrite_in_place(path: str | Path, data: bytes) -> None:
+    """Rewrite a small existing file in place, for when its atomic rewrite failed for want of space: only when
+    `data` fits in the blocks the file already holds, so the write needs no new block. Raises OSError otherwise
+    (the file is then left as it was)."""
+    fd = os.open(path, os.O_WRONLY)
+    try:
+        if len(data) > os.fstat(fd).st_blocks * 512:
+            raise OSError(errno.ENOSPC, "no space to rewrite it in place", str(path))
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view) :]
+        os.ftruncate(fd, len(data))
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def json_bytes(data: object) -> bytes:
+    """The JSON files' text: indented, keys in insertion order, anything else as str()."""
+    return (json.dumps(data, indent=2, sort_keys=False, default=str) + "\n").encode("utf-8")
+
+
 def atomic_write_json(path: str | Path, data: object) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=str) + "\n")
+    atomic_write_bytes(path, json_bytes(data))
 
 
 def atomic_write_csv(path: str | Path, frame: pd.DataFrame) -> None:

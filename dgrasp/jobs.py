@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from dgrasp.errors import one_line
+from dgrasp.errors import note, one_line
 
 DASK_CONNECT_S = 10.0  # how long a Dask client waits for its scheduler (s)
 
@@ -84,6 +84,47 @@ def sigterm_as_interrupt():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+class Interrupts:
+    """The SIGINT/SIGTERM count of an interrupt_once block; `deferred()` holds even the first one back."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._defer = False
+
+    def __call__(self, signum, frame) -> None:
+        self.count += 1
+        if self.count == 1 and not self._defer:
+            raise KeyboardInterrupt(f"signal {signum}")
+        note("stopping: the finished trials and run.json are being written; this takes a moment")
+
+    @contextlib.contextmanager
+    def deferred(self):
+        """While the block runs no signal interrupts it (each is counted, and noted)."""
+        self._defer = True
+        try:
+            yield
+        finally:
+            self._defer = False
+
+
+@contextlib.contextmanager
+def interrupt_once():
+    """While the block runs (in the main thread), the first SIGINT or SIGTERM raises KeyboardInterrupt and every
+    later one is only counted and noted, so the clean-up after the first (stopping the workers, writing the tables
+    and run.json) is never cut short by a second Ctrl-C. Yields the Interrupts."""
+    interrupts = Interrupts()
+    try:
+        previous = {sig: signal.signal(sig, interrupts) for sig in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not the main thread: leave signals alone
+        yield interrupts
+        return
+    try:
+        yield interrupts
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def run_jobs(

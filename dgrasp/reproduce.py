@@ -6,6 +6,9 @@ Tiers (`--tier`): `paper` (`make reproduce`: the paper's figures and the headlin
 reproduce-all`: every study, the paper's included), `full` (`make reproduce-full`: the headline settings at 500
 trials). `--trials N` sets the trials of every study run; `--estimate` times ESTIMATE_TRIALS trials of each setting
 and prints what each study would cost; `--costs` prints what each run folder took.
+
+Exit status: 0 done; 3 done, but some trials errored (the studies are named); 130 interrupted (the study's finished
+trials are kept); 1 and 2 as dgrasp's.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from dgrasp.report import readme as report
 from dgrasp.runs import batch as evaluate
 from dgrasp.runs.measurements import sweep_to_folder
 from dgrasp.spec import SpecError, load_spec, parse_yaml
+from dgrasp.spec.grid import load_for_grid
 from dgrasp.tpose import sweep
 
 EXPERIMENTS = Path("experiments")
@@ -160,12 +164,12 @@ def run_sweep(s: Sweep, where: Where) -> None:
 
 
 def study_points(study: Study) -> list:
-    return evaluate.grid_points(load_spec(EXPERIMENTS / study.spec, study.sets), study.grid)
+    return evaluate.grid_points(load_for_grid(EXPERIMENTS / study.spec, study.sets, study.grid), study.grid)
 
 
-def run_study(study: Study, where: Where) -> None:
+def run_study(study: Study, where: Where) -> evaluate.EvalResult:
     """One study into results/<out>, as `dgrasp evaluate ... --force` would run it (the argv run.json records)."""
-    spec = load_spec(EXPERIMENTS / study.spec, study.sets)
+    spec = load_for_grid(EXPERIMENTS / study.spec, study.sets, study.grid)
     out = where.results / study.out
     argv = ["dgrasp", "evaluate", str(EXPERIMENTS / study.spec), "--out", str(out), "--trials", str(study.trials)]
     argv += [a for g in study.grid for a in ("--grid", g)] + [a for s in study.sets for a in ("--set", s)]
@@ -176,7 +180,9 @@ def run_study(study: Study, where: Where) -> None:
     for warning in batch.warnings:
         print(f"{study.out}: {warning}", flush=True)
     result = evaluate.run(batch)
-    print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
+    if not result.interrupted:
+        print(f"\n{study.out}:\n{evaluate.summary_text(result.summary)}", flush=True)
+    return result
 
 
 def run_media(results: Path, workers: int, objects: dict[str, tuple[str, ...]] | None = None) -> None:
@@ -309,12 +315,29 @@ def main(argv: list[str] | None = None) -> int:
             run_sweep(s, where)
     if everything and plan.plane_check.tier in TIERS[tier]:
         run_plane_check(plan.plane_check, where)
-    for study in studies:
-        run_study(study, where)
+    status = run_studies(studies, where)
+    if status == 130:
+        return status
     if everything:
         run_media(where.results, workers, plan.objects if tier == "all" else None)
     run_figures(where.results, workers)
     print(f"reproduce --tier {tier}: done in {time.perf_counter() - start:.0f} s", flush=True)
+    return status
+
+
+def run_studies(studies: Sequence[Study], where: Where) -> int:
+    """Run each study; 130 at the first interrupted one, else 3 if trials errored in some (named on stderr), else 0."""
+    errored = []
+    for study in studies:
+        result = run_study(study, where)
+        if result.interrupted:
+            print(f"interrupted in {study.out}; its finished trials are kept ({result.resume_command})", flush=True)
+            return 130
+        if result.errored:
+            errored.append(f"{study.out} ({result.errored} of {result.ran}; the first: {result.first_error})")
+    if errored:
+        print(f"reproduce: trials errored in {len(errored)} studies: {'; '.join(errored)}", file=sys.stderr, flush=True)
+        return 3
     return 0
 
 

@@ -1,6 +1,7 @@
 """The dgrasp command line: Typer declarations over dgrasp.cli.commands, which does the work. Exit codes and one-line
-errors are dgrasp.cli.help's: 0 success; 1 an internal error (or every trial of a batch errored); 2 bad input
-(spec, option, path; nothing written); 130 interrupted (SIGINT or SIGTERM).
+errors are dgrasp.cli.help's: 0 success; 1 an internal error (or every trial of a batch errored, or the disk
+failed); 2 bad input (spec, option, path; nothing written); 3 some trials of a batch errored; 130 interrupted
+(SIGINT or SIGTERM).
 """
 
 from __future__ import annotations

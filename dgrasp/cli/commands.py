@@ -4,6 +4,7 @@ status, and raise SpecError or InputError for bad input (the CLI turns those int
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ from dgrasp.files import writable_parent
 from dgrasp.runs import preflight
 from dgrasp.runs.folders import default_out_dir, locked_run
 from dgrasp.spec import ExperimentSpec, load_spec
+from dgrasp.spec.grid import load_for_grid
 from dgrasp.tpose import cache as tables
 
 
@@ -70,7 +72,7 @@ def evaluate(a: EvaluateArgs) -> int:
     from dgrasp.cli import describe as validate
     from dgrasp.runs import batch as engine
 
-    s = load(a.spec, a.sets)
+    s = load_for_grid(a.spec, a.sets, a.grid)
     out_dir = preflight.out_path(a.out) or default_out_dir(s, "evaluate")
     preflight.use_cache(a.cache)
     points = engine.grid_points(s, a.grid)
@@ -100,6 +102,13 @@ def evaluate(a: EvaluateArgs) -> int:
             err=True,
         )
         return 1
+    if result.errored:
+        typer.echo(
+            f"dgrasp evaluate: {result.errored} of {result.ran} trials errored, the rest are results (the first: "
+            f"{result.first_error}); see {out_dir}/trials.csv",
+            err=True,
+        )
+        return 3
     return 0
 
 
@@ -137,12 +146,22 @@ def report(run_dirs: Sequence[Path], out: Path) -> int:
     """`dgrasp report`: results/README.md from run folders alone."""
     from dgrasp.report import readme as engine
 
-    if Path(out).is_dir():
+    out = Path(out)
+    if out.is_dir():
         raise InputError(f"--out {out}: is a directory; expected a markdown file")
+    if out.exists() and not out.is_file():
+        raise InputError(f"--out {out}: exists and is not a regular file")
+    folder = next(p for p in out.absolute().parents if p.exists())
+    if not folder.is_dir():
+        raise InputError(f"--out {out}: {folder} is not a directory")
+    if not os.access(folder, os.W_OK | os.X_OK):  # a read-only mount refuses root too
+        raise InputError(f"--out {out}: {folder} is not writable")
     try:
         typer.echo(str(engine.build_readme(run_dirs, out)))
     except engine.NoResultsError as exc:
         raise InputError(str(exc)) from None
+    except OSError as exc:  # after the checks: a full disk, an immutable file, a folder that cannot be listed
+        raise InputError(f"{exc.filename or out}: {exc.strerror or exc}") from None
     return 0
 
 

@@ -2,8 +2,9 @@
 default in full, no `<bool>` or `{spec}` placeholders) and errors as one line with their exit status.
 
 0 success; 1 an internal error (one line; the traceback goes to run.json when there is a run folder, and to
-stderr with DGRASP_DEBUG=1); 2 bad input (spec, option, path: one line, nothing written); 130 interrupted
-(SIGINT or SIGTERM).
+stderr with DGRASP_DEBUG=1), or the disk failed (full, over quota, read-only: one line saying what was kept and
+how to resume); 2 bad input (spec, option, path: one line, nothing written); 3 some trials of a batch errored
+(the rest are results); 130 interrupted (SIGINT or SIGTERM).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from typer._click import Context, HelpFormatter
 from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError  # typer 0.29 vendors click
 from typer.core import TyperCommand, TyperGroup
 
-from dgrasp.errors import InputError, one_line
+from dgrasp.cli.streams import guard_streams
+from dgrasp.errors import InputError, StorageError, is_storage_error, one_line
 from dgrasp.spec import SpecError
 
 
@@ -103,6 +105,8 @@ class CommandLine(TyperGroup):
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         from dgrasp.jobs import sigterm_as_interrupt
 
+        if standalone_mode:  # a real process (a test's runner brings its own streams)
+            guard_streams()
         with sigterm_as_interrupt():
             code = self._run(args, prog_name, complete_var, **extra)
         if standalone_mode:
@@ -129,10 +133,16 @@ class CommandLine(TyperGroup):
             code = 2
         except KeyboardInterrupt:
             code = 130
+        except StorageError as exc:
+            typer.echo(f"dgrasp: {exc}", err=True)
+            code = 1
         except Exception as exc:
             if os.environ.get("DGRASP_DEBUG") == "1":
                 raise
-            internal_error(exc)
+            if is_storage_error(exc):
+                typer.echo(f"dgrasp: {exc.filename or 'a file'}: {exc.strerror}", err=True)
+            else:
+                internal_error(exc)
             code = 1
         return code if isinstance(code, int) else 0
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from dgrasp import jobs as runner
-from dgrasp.errors import note
+from dgrasp.errors import StorageError, is_storage_error, note
 from dgrasp.failures import Failure
 from dgrasp.files import atomic_write_csv
 from dgrasp.runs import journal, preflight
@@ -272,45 +272,75 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     tables = _Tables(points, out_dir, list(previous))
     tables.refresh(force=True)
     done = {f"{r['config']}:{r['trial']}" for r in previous}
-    interrupted = False
-    with _pybullet_log(out_dir), journal.Journal(out_dir / journal.NAME) as writer:
+    interrupted, storage = False, None
+    with runner.interrupt_once() as interrupts, _pybullet_log(out_dir):
         try:
-            with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
-                run_batch(
-                    points,
-                    opts.trials,
-                    writer,
-                    done,
-                    opts.workers,
-                    opts.backend,
-                    opts.scheduler,
-                    progress=progress,
-                    on_record=tables.add,
-                )
+            with journal.Journal(out_dir / journal.NAME) as writer:
+                with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
+                    run_batch(
+                        points,
+                        opts.trials,
+                        writer,
+                        done,
+                        opts.workers,
+                        opts.backend,
+                        opts.scheduler,
+                        progress=progress,
+                        on_record=tables.add,
+                    )
         except KeyboardInterrupt:
             interrupted = True
-    # The journal is the truth: a signal between a journal append and its table update must not drop a trial.
-    tables.records = list(journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records)
-    frame, summary = tables.refresh(force=True)
+        except OSError as exc:
+            if not is_storage_error(exc):
+                raise
+            storage = exc
+        with interrupts.deferred():  # a second Ctrl-C never cuts the ending short
+            return _finish(run, tables, points, out_dir, opts, start, interrupted, storage)
+
+
+def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float, interrupted: bool, storage):
+    """End a run: the tables from the journal (the truth: a signal between a journal append and its table update
+    must not drop a trial), run.json's status and counts, and the result; a full disk raises StorageError."""
+    records = journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records
+    tables.records = list(records)
+    try:
+        frame, summary = tables.refresh(force=True)
+    except OSError as exc:
+        if not is_storage_error(exc):
+            raise
+        storage = storage or exc
+        frame = trials_frame(tables.records, points)
+        summary = summary_frame(frame, points)
     result = _result(frame, summary, tables.new, interrupted, opts)
     result.wall_s = time.perf_counter() - start
+    counts = {"finished": len(frame), "errored": int(frame["failure_reason"].isin(ERRORED).sum())}
+    if storage is not None:
+        where = storage.filename or out_dir
+        run.finish("failed", **counts, error=f"storage: {where}: {storage.strerror}")
+        raise StorageError(
+            f"{where}: {storage.strerror}; the {len(frame)} finished trials are kept in {out_dir / journal.NAME}. "
+            f"Make room, then resume with: {result.resume_command}"
+        )
     if interrupted:
-        run.finish("interrupted", finished=len(frame))
+        run.finish("interrupted", **counts)
     elif result.all_errored:
-        run.finish("failed", finished=len(frame), error=f"every trial errored; the first: {result.first_error}")
+        run.finish("failed", **counts, error=f"every trial errored; the first: {result.first_error}")
     else:
-        run.finish("ok", finished=len(frame))
+        run.finish("ok", **counts)
     return result
 
 
 def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptions) -> EvalResult:
     errored = [r["row"] for r in new if r["row"]["failure_reason"] in ERRORED]
-    first = f"{errored[0]['failure_reason']}: {errored[0].get('detail', '')}" if errored else ""
+    first = ""
+    if errored:
+        reason, detail = errored[0]["failure_reason"], str(errored[0].get("detail", ""))
+        first = detail if detail.startswith(f"{reason}:") else f"{reason}: {detail}"
     argv = [a for a in opts.argv if a != "--force"]
     if argv and Path(argv[0]).name == "__main__.py":  # `python -m dgrasp`
         argv = ["python", "-m", "dgrasp", *argv[1:]]
     command = " ".join(shlex.quote(a) for a in argv)
-    if interrupted and "--resume" not in argv:
+    if "--resume" not in argv:
         command += " --resume"
     return EvalResult(frame, summary, interrupted, command, 0.0, len(new), len(errored), first)
 

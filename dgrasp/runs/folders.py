@@ -16,8 +16,8 @@ from datetime import datetime, timezone
 from importlib import metadata
 from pathlib import Path
 
-from dgrasp.errors import note, one_line
-from dgrasp.files import atomic_write_json, atomic_write_text
+from dgrasp.errors import is_storage_error, note, one_line
+from dgrasp.files import atomic_write_json, atomic_write_text, json_bytes, overwrite_in_place
 from dgrasp.runs.lock import RunLock, stale_note
 from dgrasp.spec import ExperimentSpec, spec_to_yaml
 
@@ -97,11 +97,25 @@ class RunFolder:
         return self
 
     def write_info(self) -> None:
-        atomic_write_json(self.path / "run.json", self.info)
+        write_run_json(self.path / "run.json", self.info)
 
     def finish(self, status: str = "ok", **extra: object) -> None:
         self.info.update(extra, end=_now(), status=status)
         self.write_info()
+
+
+def write_run_json(path: Path, info: dict) -> None:
+    """Write run.json atomically; on a full disk, in place (where it fits in the blocks the file holds), so a run
+    can still say how it ended. Raises the OSError of the atomic write when neither works."""
+    try:
+        atomic_write_json(path, info)
+    except OSError as exc:
+        if not is_storage_error(exc) or not path.is_file():
+            raise
+        try:
+            overwrite_in_place(path, json_bytes(info))
+        except OSError:
+            raise exc from None
 
 
 @contextlib.contextmanager
@@ -137,7 +151,7 @@ def settle(path: Path, status: str, exc: BaseException | None = None) -> bool:
     if exc is not None:
         info.update(error=one_line(exc), traceback="".join(traceback.format_exception(exc)))
     try:
-        atomic_write_json(info_path, info)
+        write_run_json(info_path, info)
     except OSError:
         return False
     return True

@@ -275,10 +275,10 @@ class Journal:
             while view:
                 view = view[os.write(self._fd, view) :]
             os.fsync(self._fd)
-        except OSError:
+        except OSError as exc:
             with contextlib.suppress(OSError):
                 os.ftruncate(self._fd, size)  # no torn line: the record is written whole or not at all
-            raise
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
         self._keys.add(key)
         return True
 

@@ -144,9 +144,16 @@ def crash_on_trial_one(spec_json, trial):
     return _REAL_TRIAL_JOB(spec_json, trial)
 
 
-def test_a_crashing_trial_is_recorded_and_the_batch_completes(tmp_path, monkeypatch):
+def test_a_crashing_trial_is_recorded_and_the_batch_completes_saying_so(tmp_path, monkeypatch):
     monkeypatch.setattr(evaluate, "_trial_job", crash_on_trial_one)
-    run(["evaluate", SMOKE, "--out", str(tmp_path), "--workers", "2"])
+    result = runner.invoke(app, ["evaluate", SMOKE, "--out", str(tmp_path), "--workers", "2"])
+    assert result.exit_code == 3, result.output  # some trials errored: a status of its own, and one line on stderr
+    assert result.stderr.strip().splitlines() == [
+        "dgrasp evaluate: 1 of 3 trials errored, the rest are results (the first: crash: worker died (exit code 9)); "
+        f"see {tmp_path}/trials.csv"
+    ]
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "ok" and info["finished"] == 3 and info["errored"] == 1
     trials = pd.read_csv(tmp_path / "trials.csv")
     assert list(trials["trial"]) == [0, 1, 2]
     assert trials.loc[1, "failure_reason"] == "crash" and not trials.loc[1, "success"]

@@ -5,6 +5,7 @@ and every trial erroring. Each case runs `dgrasp evaluate` for real on experimen
 import json
 import os
 import re
+import shlex
 import shutil
 import signal
 import socket
@@ -204,15 +205,15 @@ def test_resume_with_force_drops_the_bad_lines_and_completes(finished, copy):
 def test_an_error_after_the_folder_exists_loses_nothing_and_ends_failed(copy, monkeypatch):
     journal = (copy / "trials.jsonl").read_bytes()
 
-    def disk_full(path, frame):
-        raise OSError(28, "No space left on device")
+    def a_bug(path, frame):
+        raise RuntimeError("a bug in the table writer")
 
-    monkeypatch.setattr(evaluate, "atomic_write_csv", disk_full)
+    monkeypatch.setattr(evaluate, "atomic_write_csv", a_bug)
     line = one_line(invoke("evaluate", SMOKE, "--out", copy, "--workers", "1", "--resume", "--trials", "4"), code=1)
-    assert "internal error: OSError" in line and f"traceback in {copy}/run.json" in line
+    assert "internal error: RuntimeError" in line and f"traceback in {copy}/run.json" in line
     assert (copy / "trials.jsonl").read_bytes() == journal
     info = json.loads((copy / "run.json").read_text())
-    assert info["status"] == "failed" and "No space left on device" in info["error"] and info["traceback"]
+    assert info["status"] == "failed" and "a bug in the table writer" in info["error"] and info["traceback"]
     assert not (copy / "run.lock").exists()
 
 
@@ -372,3 +373,83 @@ def test_a_progress_bar_on_a_terminal_shows_successes_and_eta(tmp_path):
     screen = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", b"".join(chunks).decode("utf-8", "replace"))
     assert proc.returncode == 0, screen
     assert re.search(r"trials .* 2/2 [0-2] succeeded \d+:\d\d:\d\d ETA", screen), screen
+
+
+def storage_run(out, trials, limit=None):
+    """`dgrasp evaluate` in a real process; with `limit`, no file it writes may grow past `limit` bytes
+    (RLIMIT_FSIZE: the write fails with EFBIG, as on a full disk or quota)."""
+
+    def cap():
+        import resource
+
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    args = [*DGRASP, "evaluate", SMOKE, "--trials", str(trials), "--workers", "2", "--out", str(out)]
+    return subprocess.run(args, capture_output=True, text=True, env=quiet_env(), preexec_fn=cap if limit else None)
+
+
+def assert_ended_failed_and_resumes(out, done, trials):
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 1 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    journal = (out / "trials.jsonl").read_bytes()
+    kept = journal.count(b"\n")
+    assert journal.endswith(b"\n") and 0 < kept < trials  # whole lines only: the failed write was cut back
+    assert f"the {kept} finished trials are kept" in lines[0] and lines[0].endswith(" --resume")
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and info["finished"] == kept and info["error"].startswith("storage: ")
+    again = storage_run(out, trials)
+    command = shlex.split(lines[0].split("resume with: ")[1])
+    assert command[:3] == ["python", "-m", "dgrasp"]  # the command that was run, as the user would retype it
+    resumed = subprocess.run([sys.executable, *command[1:]], capture_output=True, text=True, env=quiet_env())
+    assert again.returncode == 2 and "--resume to continue" in again.stderr  # a plain rerun is still refused
+    assert resumed.returncode == 0, resumed.stderr
+    records = [json.loads(x) for x in (out / "trials.jsonl").read_text().splitlines()]
+    assert sorted(r["trial"] for r in records) == list(range(trials))  # exactly the missing trials ran
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "ok" and info["resumed"] == kept and info["finished"] == trials
+    assert len(pd.read_csv(out / "trials.csv")) == trials
+
+
+def test_a_file_that_cannot_grow_ends_the_run_failed_and_resume_completes_it(tmp_path):
+    out = tmp_path / "run"
+    assert_ended_failed_and_resumes(out, storage_run(out, 30, limit=40_000), 30)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
+def test_a_full_disk_ends_the_run_failed_and_resume_completes_it(tmp_path):
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], check=True)
+    try:
+        free = os.statvfs(disk).f_bavail * os.statvfs(disk).f_frsize
+        (disk / "filler").write_bytes(b"x" * (free - 72 * 1024))  # room for the start and a dozen trials
+        out = disk / "run"
+        done = storage_run(out, 30)
+        (disk / "filler").unlink()
+        assert "No space left on device" in done.stderr
+        assert_ended_failed_and_resumes(out, done, 30)
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
+
+
+def test_ctrl_c_pressed_again_and_again_with_two_workers_keeps_the_resume_hint_and_the_counts(tmp_path):
+    """Ctrl-C in a terminal reaches the whole process group, again and again: the first stops the run, the later
+    ones wait for its ending (exit 130, the resume command, run.json interrupted with its counts)."""
+    out = tmp_path / "run"
+    args = [*DGRASP, "evaluate", SMOKE, "--trials", "60", "--workers", "2", "--out", str(out)]
+    run = subprocess.Popen(args, env=quiet_env(), stderr=subprocess.PIPE, text=True, start_new_session=True)
+    journal = out / "trials.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not journal.exists() or journal.read_bytes().count(b"\n") < 2):
+        time.sleep(0.02)
+    for _ in range(12):  # pressed again and again while the run winds down
+        os.killpg(run.pid, signal.SIGINT)
+        time.sleep(0.01)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1].endswith(" --resume"), err
+    kept = journal.read_bytes().count(b"\n")
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "interrupted" and info["finished"] == kept < 60 and info["errored"] == 0
+    assert len(pd.read_csv(out / "trials.csv")) == kept and not (out / "run.lock").exists()
