@@ -60,7 +60,7 @@ studies:
   - {out: objects/cylinder-linear, spec: linear.yaml, grid: ["controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=cylinder", "object.radius=0.025", "object.height=0.08"], trials: 25, tier: all}
   - {out: objects/duck-linear, spec: linear.yaml, grid: ["controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=mesh", "object.urdf=duck_vhacd.urdf"], trials: 25, tier: all}
   - {out: objects/cuboid-circular, spec: circular.yaml, grid: ["controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=cuboid", "object.dims=[0.03,0.06,0.05]"], trials: 25, tier: all}
-  - {out: objects/random-linear, spec: linear.yaml, grid: ["object.index=81,122,209,276,361,392,474,559,562,574,640,688,705,735,782,855,876,951,960,998", "controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=random_urdf", "object.index=81", "object.scale=0.6"], trials: 25, tier: all}
+  - {out: objects/random-linear, spec: linear.yaml, grid: ["object.index=81,122,209,276,361,392,474,559,562,574,640,688,705,735,782,855,876,951,960,998", "controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=random_urdf", "object.scale=0.6"], trials: 25, tier: all}
   - {out: mobile/static, spec: static.yaml, grid: ["controller.type=intercept,track"], trials: 80, tier: all}
   - {out: mobile/approach-0.1, spec: mobile.yaml, grid: ["robot=panda,fetch", "base.wait=false,true", "controller.type=intercept,track"], trials: 25, tier: all}
   - {out: mobile/approach-0.05, spec: mobile.yaml, grid: ["base.wait=false,true", "controller.type=intercept,track"], sets: ["base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5"], trials: 25, tier: all}

@@ -14,6 +14,7 @@ from dgrasp.report import catalog, plots
 from dgrasp.report.catalog import Source
 from dgrasp.runs import batch as evaluate
 from dgrasp.spec import load_spec
+from dgrasp.spec.grid import load_for_grid
 from tests.conftest import EXPERIMENTS
 
 PLAN = reproduce.read_studies()
@@ -31,7 +32,7 @@ def _needs_pybullet_data(study) -> bool:
     ids=[s.out for s in ALL],
 )
 def test_every_study_validates_and_runs_enough_trials_to_read_a_rate_from(study):
-    spec = load_spec(EXPERIMENTS / study.spec, study.sets)
+    spec = load_for_grid(EXPERIMENTS / study.spec, study.sets, study.grid)
     points = evaluate.grid_points(spec, study.grid)
     assert points and study.trials >= 25 and study.tier in ("paper", "all", "full")
 

@@ -74,6 +74,38 @@ def parse_axis(option: str, seen: Sequence[str]) -> tuple[tuple[str, ...], list[
     return keys, points
 
 
+def check_set_and_grid(sets: Sequence[str], grid: Sequence[str]) -> None:
+    """A key given by `--set` and by `--grid` (or one inside the other's section) is an error: the grid's values
+    would replace the --set silently. Raises SpecError naming the grid option and the key."""
+    given = {s.partition("=")[0].strip(): s for s in sets}
+    for option in grid:
+        for key in (k.strip() for k in option.partition("=")[0].split(",")):
+            for other, assignment in given.items():
+                if key and (other == key or other.startswith(key + ".") or key.startswith(other + ".")):
+                    raise SpecError(
+                        f"--grid {option}",
+                        key,
+                        f"also given as --set {assignment}; the grid's values would replace it: give the key once",
+                    )
+
+
+def load_for_grid(path, sets: Sequence[str], grid: Sequence[str]) -> ExperimentSpec:
+    """The spec a batch's grid varies: the file with its --set options, refused when a key is given by both (see
+    check_set_and_grid). A spec complete only with a grid key (object.index, which object.shape random_urdf
+    requires, under a grid over object.index) is completed with the grid's first value of it."""
+    from dgrasp.spec import load_spec
+
+    check_set_and_grid(sets, grid)
+    try:
+        return load_spec(path, sets)
+    except SpecError as exc:
+        axes = [parse_axis(option, []) for option in grid]
+        first = {k: row for keys, rows in axes for k, row in zip(keys, rows[0], strict=True)}
+        if exc.key not in first:
+            raise
+        return load_spec(path, [*sets, f"{exc.key}={_text(first[exc.key])}"])
+
+
 def _point(text: str, keys: tuple[str, ...], source: str) -> tuple:
     """One point of an axis: its value (YAML) for each key; paired keys take comma-separated values."""
     parts = [text] if len(keys) == 1 else _split_at(text, ",")

@@ -9,6 +9,7 @@ from typing import Annotated, Literal
 from pydantic import Field, model_validator
 
 from dgrasp.spec.types import Int, Num, Section
+from dgrasp.spec.urdf_check import UrdfError, check_urdf
 
 SHAPE_KEYS = {  # the keys each object.shape reads, besides mass and friction
     "cube": ("size",),
@@ -62,8 +63,14 @@ class ObjectSpec(Section):
                 raise ValueError(f"object.{key}: not a key of object.shape {self.shape} (it reads {', '.join(wanted)})")
         if self.dims is not None and not all(0.005 < d <= 0.3 for d in self.dims):
             raise ValueError(f"object.dims: every edge must be in (0.005, 0.3] m, got {list(self.dims)}")
-        if self.urdf is not None and mesh_urdf(self.urdf) is None:
-            raise ValueError(f"object.urdf: no such file {self.urdf!r} (nor inside pybullet_data)")
+        if self.urdf is not None:
+            found = mesh_urdf(self.urdf)
+            if found is None:
+                raise ValueError(f"object.urdf: no such file {self.urdf!r} (nor inside pybullet_data)")
+            try:
+                check_urdf(found)
+            except UrdfError as exc:
+                raise ValueError(f"object.urdf: {found}: {exc}") from None
         return self
 
     @property
