@@ -25,6 +25,7 @@ class Failure(str, Enum):
     WALL_TIMEOUT = "wall_timeout"
     CRASH = "crash"
     ERROR = "error"
+    PLANNER_ERROR = "planner_error"  # last: a reason's place sets its colour in the figures (keep the others')
 
     @property
     def meaning(self) -> str:
@@ -53,6 +54,8 @@ MEANINGS = {
     Failure.WALL_TIMEOUT: "the trial's worker gave no result within the wall-clock limit; the batch went on",
     Failure.CRASH: "the trial's worker process died (the batch went on)",
     Failure.ERROR: "an exception inside dgrasp while running the trial (a bug: the detail column has it)",
+    Failure.PLANNER_ERROR: "a library the controller plans with (the online trajectory generator, a solver) "
+    "failed on the trial's state; the trial ended there and keeps what it measured (the detail names the error)",
 }
 
 REASONS = tuple(f.value for f in Failure)

@@ -24,12 +24,14 @@ VELOCITY_MARGIN = 0.95  # target joint velocities are scaled down to at most thi
 
 @dataclass(frozen=True)
 class Tick:
-    """One servo step's result: the trajectory and when it starts (s), or why there is none."""
+    """One servo step's result: the trajectory and when it starts (s), or why there is none (`error`: the
+    trajectory library failed on the input, rather than the motion being infeasible)."""
 
     trajectory: otg.OnlineTrajectory | None
     start: float
     goal_q: np.ndarray | None = None
     reason: str = ""
+    error: bool = False
 
 
 class Servo:
@@ -84,7 +86,7 @@ class Servo:
         ledger.charge_otg(result.wall_s)
         start = max(start, t + ledger.charged_s - before)
         if not result.ok:
-            return Tick(None, start, q, result.reason)
+            return Tick(None, start, q, result.reason, result.error)
         return Tick(result.trajectory, start, q)
 
     def commit(self, tick: Tick) -> None:

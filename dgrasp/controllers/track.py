@@ -224,7 +224,7 @@ class TrackController(PhaseController):
         self.next_tick = t + 1.0 / self.cfg.rate_hz
         if tick.trajectory is None:
             failure = Failure.LOST_TRACK if self.committed else Failure.NO_FEASIBLE_INTERCEPT
-            self.finish(failure, f"{tick.reason} at t = {t:.3f} s")
+            self.finish(Failure.PLANNER_ERROR if tick.error else failure, f"{tick.reason} at t = {t:.3f} s")
             return True
         self._command(tick, out)
         return True

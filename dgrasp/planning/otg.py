@@ -15,6 +15,7 @@ import numpy as np
 import ruckig
 
 RANGE_MARGIN = 0.01  # rad: a trajectory keeps this inside each joint's range (the measured joints lead it by ~0.01)
+STATE_MARGIN = 1e-4  # a start velocity or acceleration is clipped this fraction inside its limit (see `plan`)
 
 
 @dataclass(frozen=True)
@@ -70,9 +71,14 @@ class OnlineTrajectory:
 
 @dataclass(frozen=True)
 class OTGResult:
+    """A trajectory, or why there is none. `error` says the library failed on the input (ruckig raised or returned
+    an error code: dgrasp's planner failed, not the motion) rather than the motion being infeasible (a target
+    velocity over its limit, a joint that would leave its range). `wall_s` is the solve's wall time (s)."""
+
     trajectory: OnlineTrajectory | None
     wall_s: float
     reason: str = ""
+    error: bool = False
 
     @property
     def ok(self) -> bool:
@@ -80,17 +86,24 @@ class OTGResult:
 
 
 def plan(start: JointState, target: JointState, limits: Limits, minimum_duration: float = 0.0) -> OTGResult:
-    """The time-optimal jerk-limited trajectory from `start` to `target` (at least `minimum_duration` long)."""
+    """The time-optimal jerk-limited trajectory from `start` to `target` (at least `minimum_duration` long, s).
+
+    The start velocity and acceleration are clipped to (1 − STATE_MARGIN) of their limits: a state taken from a
+    trajectory in a saturated phase sits exactly at a limit (or a rounding beyond it), where ruckig 0.19 can fail
+    to find a profile (it raised on a start acceleration of −20 rad/s² against a 20 rad/s² limit, and on every
+    value within 3e-7 of it). Never raises: a library error is an OTGResult with `error` set.
+    """
     t0 = time.perf_counter()
     n = len(start.q)
+    if not all(np.all(np.isfinite(x)) for x in (start.q, start.qd, start.qdd, target.q, target.qd)):
+        return OTGResult(None, time.perf_counter() - t0, "ruckig: a non-finite start or target state", error=True)
     if np.any(np.abs(target.qd) > limits.v_max):
         return OTGResult(None, time.perf_counter() - t0, "the target velocity exceeds a joint's limit")
+    inner = 1.0 - STATE_MARGIN
     inp = ruckig.InputParameter(n)
-    inp.current_position, inp.current_velocity = (
-        start.q.tolist(),
-        np.clip(start.qd, -limits.v_max, limits.v_max).tolist(),
-    )
-    inp.current_acceleration = np.clip(start.qdd, -limits.a_max, limits.a_max).tolist()
+    inp.current_position = start.q.tolist()
+    inp.current_velocity = np.clip(start.qd, -inner * limits.v_max, inner * limits.v_max).tolist()
+    inp.current_acceleration = np.clip(start.qdd, -inner * limits.a_max, inner * limits.a_max).tolist()
     inp.target_position, inp.target_velocity = target.q.tolist(), target.qd.tolist()
     inp.target_acceleration = [0.0] * n
     inp.max_velocity, inp.max_acceleration = limits.v_max.tolist(), limits.a_max.tolist()
@@ -100,15 +113,21 @@ def plan(start: JointState, target: JointState, limits: Limits, minimum_duration
     trajectory = ruckig.Trajectory(n)
     try:
         result = ruckig.Ruckig(n).calculate(inp, trajectory)
-    except RuntimeError as exc:  # ruckig raises on inputs it cannot solve (e.g. a target outside the limits)
-        return OTGResult(None, time.perf_counter() - t0, f"ruckig: {exc}")
+    except (ruckig.RuckigError, RuntimeError, ValueError) as exc:  # RuckigError derives from Exception only
+        return OTGResult(None, time.perf_counter() - t0, f"ruckig: {_first_line(exc)}", error=True)
     wall = time.perf_counter() - t0
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        return OTGResult(None, wall, f"ruckig: {result.name}")
+        return OTGResult(None, wall, f"ruckig: {result.name}", error=True)
     joint = _leaves_range(trajectory, limits)
     if joint is not None:
         return OTGResult(None, wall, f"ruckig: joint {joint + 1} would leave its range")
     return OTGResult(OnlineTrajectory(trajectory, start, target), wall)
+
+
+def _first_line(exc: Exception) -> str:
+    """The exception's message without ruckig's dump of the whole input (its first non-empty line)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[0] if lines else type(exc).__name__
 
 
 def _leaves_range(trajectory: ruckig.Trajectory, limits: Limits) -> int | None:

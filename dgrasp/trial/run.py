@@ -57,7 +57,7 @@ class TrialRun:
         self.done = False
         self.command = None
         self.last_step = first  # the latest StepResult (what the robot may know)
-        self._guarded(lambda: setattr(self, "command", controller.reset(env.robot, first)))
+        self._guarded(lambda: setattr(self, "command", self._controller(controller.reset, env.robot, first)))
 
     def advance(self) -> bool:
         """One physics step; True once the trial has finished (further calls do nothing)."""
@@ -71,9 +71,21 @@ class TrialRun:
         step = self.last_step = self.env.step(self.command)
         if self.watch is not None:
             self.watch(self.env.world, controller.view())
-        controller.observe(step)
+        self._controller(controller.observe, step)
         self.recorder.after_step(step, phase)
-        self.command = controller.act(step)
+        self.command = self._controller(controller.act, step)
+
+    def _controller(self, call, *args):
+        """`call(*args)` on the controller; an exception of a library it calls (ruckig's RuckigError, numpy's
+        LinAlgError: a class defined outside dgrasp and the builtins) ends the trial as a planner_error that keeps
+        what it measured. dgrasp's own exceptions (bugs) go on to the batch, which records them as `error`."""
+        try:
+            return call(*args)
+        except Exception as exc:
+            if not _from_library(exc):
+                raise
+            where = f"{type(exc).__module__}.{type(exc).__qualname__}"
+            raise Stop(Failure.PLANNER_ERROR, f"{where} at t = {self.env.world.t:.3f} s: {_first_line(exc)}") from exc
 
     def _guarded(self, action) -> None:
         """Run `action`; a Stop or a world error ends the trial with its failure, an outcome with the judgement."""
@@ -101,6 +113,17 @@ class TrialRun:
         if self.example:
             _example_end(self.env, self.recorder, t_end, self.controller)
         return self.recorder.result(self.controller, t_end, wall)
+
+
+def _from_library(exc: Exception) -> bool:
+    """Whether `exc`'s class comes from a library (not dgrasp, not Python's builtins)."""
+    return type(exc).__module__.split(".")[0] not in ("builtins", "dgrasp")
+
+
+def _first_line(exc: Exception) -> str:
+    """The exception's first non-empty line (ruckig's messages go on with a dump of the whole input)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[0] if lines else "(no message)"
 
 
 def _world_error():

@@ -71,3 +71,24 @@ def test_an_object_no_grasp_fits_is_refused_at_reset(spec):
     controller = TrackController(spec)
     run = drive(controller, Gantry(grasp=Ungraspable("wider than the opening")))
     assert controller.outcome.failure == Failure.UNGRASPABLE and run.decisions == []
+
+
+def test_a_trajectory_library_error_after_the_commitment_ends_planner_error(spec, monkeypatch):
+    """The online trajectory generator fails on the state (OTGResult.error) when the arm is sent to the meeting
+    point: the controller ends the trial as planner_error with the library's words, not lost_track."""
+    from dgrasp.controllers import approach
+    from dgrasp.planning import otg
+
+    real = otg.plan
+
+    def plan(start, target, limits, minimum_duration=0.0):
+        if minimum_duration > 0:  # a re-plan toward the meeting point (the meeting time's trial plans have none)
+            return otg.OTGResult(None, 0.0, "ruckig: [ruckig] error in step 1, dof: 6 input:", error=True)
+        return real(start, target, limits, minimum_duration)
+
+    monkeypatch.setattr(approach.otg, "plan", plan)
+    controller = TrackController(spec)
+    run = drive(controller, Gantry(), speed=0.3)
+    assert controller.outcome.failure == Failure.PLANNER_ERROR
+    assert controller.outcome.detail.startswith("ruckig: [ruckig] error in step 1, dof: 6")
+    assert [type(d) for d in run.decisions] == [Committed]
