@@ -13,6 +13,7 @@ import numpy as np
 from dgrasp.motion import paths
 from dgrasp.planning.trapezoid import gripper_close_time
 from dgrasp.spec import ExperimentSpec, spec_to_yaml
+from dgrasp.spec.path_section import ROBOT_BASE_XY
 
 # A rough cost model of one trial, measured on this project's reference machine (one core per worker): a world
 # and its solvers ~0.05 s, ~15x real time at 240 Hz for the physics and planning, camera frames by their pixels.
@@ -26,7 +27,7 @@ SWEEP_POINT_S = 0.35  # wall time per point of a t_pose sweep (s)
 def derived(spec: ExperimentSpec) -> list[tuple[str, str]]:
     """(name, text) of the values a spec implies: t_gripper, the path's extent on the table, the run-up."""
     t_gripper = gripper_close_time(spec.gripper.max_opening, spec.object.size, spec.gripper.velocity)
-    path = paths.from_spec(spec.path)
+    path = paths.from_spec(spec.path, base=ROBOT_BASE_XY[spec.robot])  # a posed belt at its ranges' midpoints
     ramp = spec.path.ramp
     t_end = min(spec.planner.horizon, spec.sim.max_sim_s)
     xy = path.position(np.arange(-ramp, t_end + 0.005, 0.01))
