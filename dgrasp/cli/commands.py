@@ -42,6 +42,7 @@ def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out,
     except ValueError as exc:
         raise InputError(f"{spec_path}: {exc}") from None
     out_dir = run_dir(out, s, "sweep-tpose")
+    preflight.check_pregrasp([s], str(spec_path) if not sets else f"{spec_path} (with --set)")
     with locked_run(out_dir, sys.argv):
         frame = sweep_to_folder(s, ys, out_dir, workers=workers)
     typer.echo(sweep.summary_text(frame))
@@ -137,6 +138,7 @@ def validate(spec_path: Path, sets: Sequence[str] | None, cache: Path | None = N
     preflight.check_controller(s, source)
     point = engine.GridPoint(s)
     tables.check_tables([s])
+    preflight.check_pregrasp([s], source)
     engine.check_feasible([point], workers=1, source=source)
     typer.echo(text.describe(s, spec_path, text.table_text(s)))
     return 0
@@ -226,6 +228,7 @@ def render(a: RenderArgs) -> int:
     preflight.check_camera(s, str(a.spec))
     preflight.check_controller(s, str(a.spec))
     tables.check_tables([s])
+    preflight.check_pregrasp([s], str(a.spec))
     tables.prepare_tables([s])
     info = engine.render_trial(s, a.trial, path, fps=a.fps, width=width, height=height, camera=a.camera)
     typer.echo(engine.summary_text(info))

@@ -182,3 +182,20 @@ def check_camera(spec: ExperimentSpec, source: str) -> None:
         raise SpecError(
             source, "observer.eye", f"{pose.eye} looks straight along the camera's up axis {pose.up}; move it sideways"
         )
+
+
+def check_pregrasp(specs, source: str) -> None:
+    """Every setting's arm can take its pre-grasp pose (arm.pregrasp at arm.hover): IK in this process, once per
+    distinct robot, pose and solver. Raises SpecError naming arm.pregrasp."""
+    from dgrasp.sim.reach import pregrasp_problem
+
+    seen = set()
+    for spec in specs:
+        a = spec.arm
+        key = (spec.robot, a.torso_height, a.pregrasp, a.hover, a.ik_tol, spec.planner.ik_solver)
+        if key in seen:
+            continue
+        seen.add(key)
+        problem = pregrasp_problem(spec)
+        if problem:
+            raise SpecError(source, "arm.pregrasp", problem)

@@ -31,7 +31,12 @@ class SweepContext:
         self.ik = make_ik_solver(spec.planner.ik_solver, self.world.model, tol=spec.arm.ik_tol)
         self.yaw = PREGRASP_YAW
         self.z_grasp = grasp_height(spec)
-        self.q_pregrasp = pregrasp_joints(self.ik, spec, self.world.model)
+        try:
+            self.q_pregrasp = pregrasp_joints(self.ik, spec, self.world.model)
+        except RuntimeError as exc:  # every point is then unreachable: a result, not a failed sweep
+            self.unreachable = str(exc)
+            return
+        self.unreachable = ""
         self.world.arm.reset(self.q_pregrasp)
         self.world.run_until(self.world.t + 0.1)
         self.t0 = self.world.t
@@ -41,6 +46,9 @@ class SweepContext:
         """One row of tpose.csv for the grasp at (x, y) (default x: the pre-grasp's) with the fingers across `yaw`
         (rad; default the sweep's)."""
         spec, world = self.spec, self.world
+        if self.unreachable:
+            row = {"iteration": iteration, "y": y, "ik_time_wall": 0.0, "ik_time_sim": 0.0, "ik_calls": 0}
+            return {**row, "reachable": False, "reason": self.unreachable, **dict.fromkeys(MEASURED, float("nan"))}
         world.restore(self.state, self.t0)
         x = spec.arm.pregrasp[0] if x is None else x
         yaw = self.yaw if yaw is None else yaw
@@ -101,6 +109,8 @@ class SweepContext:
         unreachable. A point unreachable at the first yaw is not tried at the others (reach hardly depends on the
         yaw, and an unreachable point costs more IK calls than a reachable one)."""
         spec, arm = self.spec, self.world.arm
+        if self.unreachable:
+            return [float("nan")] * len(yaws)
         out: list[float] = []
         for yaw in yaws:
             plan = moves.plan_grasp(arm, self.ik, self.q_pregrasp, (x, y), yaw, spec.arm.hover, self.z_grasp)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dgrasp.motion import paths
-from dgrasp.planning.plans import grasp_height
+from dgrasp.planning.plans import PREGRASP_YAW, grasp_height
 from dgrasp.sim.robots import robot_model
 from dgrasp.sim.tracik import make_ik_solver
 from dgrasp.spec import ExperimentSpec
@@ -14,8 +14,30 @@ from dgrasp.spec.path_section import ROBOT_BASE_XY
 SAMPLE_DT = 0.1  # s between path samples
 
 
+def pregrasp_problem(spec: ExperimentSpec) -> str:
+    """Why the arm cannot take its pre-grasp pose (the grasp frame arm.hover above arm.pregrasp, pointing down, as
+    dgrasp.sim.kinematics.pregrasp_joints solves it), or "" when it can."""
+    model = robot_model(spec.robot, spec.arm.torso_height)
+    ik = make_ik_solver(spec.planner.ik_solver, model, tol=spec.arm.ik_tol)
+    try:
+        (px, py), hover = spec.arm.pregrasp, spec.arm.hover
+        answer = ik.solve((px, py, hover), PREGRASP_YAW, np.asarray(model.ready))
+    finally:
+        ik.close()
+    if answer.success:
+        return ""
+    return (
+        f"the pre-grasp pose ({px:g}, {py:g}) at hover {hover:g} m is out of the {spec.robot}'s reach (IK misses it "
+        f"by {answer.position_error * 1000:.0f} mm); every trial and the t_pose table start from it"
+    )
+
+
 def path_reach(spec: ExperimentSpec) -> tuple[bool, str]:
-    """(True, "") if some point of the path within the planning horizon can be grasped; else (False, why)."""
+    """(True, "") if the arm can take its pre-grasp pose and some point of the path within the planning horizon
+    can be grasped; else (False, why)."""
+    pregrasp = pregrasp_problem(spec)
+    if pregrasp:
+        return False, f"arm.pregrasp: {pregrasp}"
     path = paths.from_spec(spec.path, base=ROBOT_BASE_XY[spec.robot])  # a posed belt at its range's midpoint
     ts = np.arange(0.0, spec.planner.horizon + SAMPLE_DT / 2, SAMPLE_DT)
     points = path.position(ts)

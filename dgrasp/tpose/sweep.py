@@ -89,7 +89,15 @@ def run_sweep(
     from dgrasp.jobs import Job, run_jobs
 
     points = [Job(key=str(i), fn=_sweep_job, args=(spec, i, float(y))) for i, y in enumerate(ys)]
-    rows = [r.value for r in run_jobs(points, workers=workers, progress=progress, label="sweep")]
+    results = run_jobs(points, workers=workers, progress=progress, label="sweep")
+    failed = [r for r in results if not r.ok]
+    if failed:  # dgrasp's failure, not the arm's (an unreachable point is a row): never a half table
+        first = failed[0]
+        raise RuntimeError(
+            f"t_pose sweep: {len(failed)} of {len(results)} points failed (y = {float(ys[int(first.key)]):+.3f}: "
+            f"{first.error})"
+        )
+    rows = [r.value for r in results]
     frame = pd.DataFrame(rows, columns=COLUMNS).sort_values("iteration", kind="stable").reset_index(drop=True)
     return frame
 

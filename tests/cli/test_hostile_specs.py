@@ -79,3 +79,14 @@ def test_an_object_urdf_that_is_not_a_urdf_is_refused_at_validate(tmp_path):
     page.write_text("<html><body>404</body></html>")
     result = run("validate", SMOKE, "--set", "object.shape=mesh", "--set", f"object.urdf={page}", cwd=tmp_path)
     assert_refused(result, "object.urdf", "page.urdf", "not <robot>")
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("command", ["validate", "evaluate", "sweep-tpose"])
+def test_an_unreachable_pregrasp_is_refused_before_anything_runs(tmp_path, command):
+    spec = tmp_path / "far.yaml"
+    spec.write_text("name: far\narm:\n  pregrasp: [0.93, 0.74]\n  hover: 0.58\n")
+    out = [] if command == "validate" else ["--out", str(tmp_path / "out")]
+    extra = ["--dry-run"] if command == "evaluate" else []
+    assert_refused(run(command, str(spec), *out, *extra, cwd=tmp_path), "far.yaml", "arm.pregrasp", "out of the panda")
+    assert not (tmp_path / "out").exists()
