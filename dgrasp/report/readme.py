@@ -103,18 +103,19 @@ def runs_table(sources: Sequence[Source]) -> str:
     rows = []
     for s in sources:
         recorded = s.run.recorded
+        unknown = "run.json corrupt" if "run.json" in s.damaged else "not recorded"
         sets = ", ".join(f"{k}={v}" for k, v in s.run.sets) or NO_DATA
         grids = " ".join(f"`{g}`" for g in s.run.grids) or NO_DATA  # one code span each: a paired grid has ';'s
-        robot = (s.spec or {}).get("robot", NO_DATA)
+        robot = (s.spec or {}).get("robot", "spec.yaml corrupt" if "spec.yaml" in s.damaged else NO_DATA)
         rows.append(
             (
                 s.label,
                 s.run.tier or NO_DATA,
-                s.run.command or NO_DATA,
-                f"`{s.run.base_spec}`" if recorded else "not recorded",
+                s.run.command or (unknown if "run.json" in s.damaged else NO_DATA),
+                f"`{s.run.base_spec}`" if recorded else unknown,
                 str(robot),
-                sets if recorded else "not recorded",
-                grids if recorded else "not recorded",
+                sets if recorded else unknown,
+                grids if recorded else unknown,
                 run_geometry(s),
             )
         )
@@ -130,7 +131,8 @@ def runs_section(sources: Sequence[Source]) -> str:
             "or before tiers were recorded) and its geometry (spec.yaml). A setting's label "
             "names its run and every spec key that differs from the run's base spec: its grid keys, then its --set "
             "options (path type and speed are named in words). `not recorded`: run.json names no spec file, so "
-            "only the grid keys are known.",
+            "only the grid keys are known; `run.json corrupt`, `spec.yaml corrupt`: the file is there but cannot "
+            "be read.",
             runs_table(sources),
         ]
     )

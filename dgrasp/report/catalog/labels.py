@@ -87,14 +87,15 @@ def classify(frame: pd.DataFrame, source: Source | None) -> pd.DataFrame:
     `layout` ('paper' when only the speed differs) for each row of a trials or summary table."""
     keys = grid_keys(frame)
     spec = source.spec if source is not None else None
+    absent = source.spec_absent if source is not None else "spec.yaml not recorded"
     cache: dict[tuple, tuple[str, str, str]] = {}
 
     def one(row) -> tuple[str, str, str]:
         values = row_values(row, keys)
         key = tuple(sorted((k, str(v)) for k, v in values.items()))
         if key not in cache:
-            diff = geometry_differences(spec, values)
-            layout = GEOMETRY_PAPER if not layout_differences(spec, values) else GEOMETRY_OWN
+            diff = geometry_differences(spec, values, absent)
+            layout = GEOMETRY_PAPER if not layout_differences(spec, values, absent) else GEOMETRY_OWN
             cache[key] = (GEOMETRY_PAPER if not diff else GEOMETRY_OWN, "; ".join(diff), layout)
         return cache[key]
 
@@ -107,7 +108,7 @@ def sweep_geometry(source: Source) -> tuple[str, str]:
     """(GEOMETRY_PAPER or GEOMETRY_OWN, the differences text) of a source's t_pose sweep."""
     if source.tpose is None:
         return GEOMETRY_OWN, "no t_pose sweep"
-    diff = sweep_differences(source.spec, source.tpose["y"].astype(float).tolist())
+    diff = sweep_differences(source.spec, source.tpose["y"].astype(float).tolist(), source.spec_absent)
     return (GEOMETRY_PAPER if not diff else GEOMETRY_OWN), "; ".join(diff)
 
 

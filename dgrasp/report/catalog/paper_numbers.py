@@ -118,14 +118,17 @@ def start_y(spec: Mapping[str, Any] | None, values: Mapping[str, Any] | None = N
         return MISSING
 
 
-def layout_differences(spec: Mapping[str, Any] | None, values: Mapping[str, Any] | None = None) -> list[str]:
+def layout_differences(
+    spec: Mapping[str, Any] | None, values: Mapping[str, Any] | None = None, absent: str = "spec.yaml not recorded"
+) -> list[str]:
     """How a setting's layout (everything of the paper's geometry except the speed) differs from the paper's.
 
     `spec` is the run's resolved spec (spec.yaml); `values` the setting's grid values by dotted key. An empty list
-    means the paper's layout. Keys the spec does not record count as different ('not recorded').
+    means the paper's layout. Keys the spec does not record count as different ('not recorded'); no spec at all
+    gives [`absent`] (the Source says whether it is not recorded or corrupt).
     """
     if spec is None:
-        return ["spec.yaml not recorded"]
+        return [absent]
     out: list[str] = []
     path = lookup(spec, "path.type", values)
     _check("path.type", path, PAPER_PATH, out)
@@ -141,17 +144,22 @@ def layout_differences(spec: Mapping[str, Any] | None, values: Mapping[str, Any]
     return out
 
 
-def geometry_differences(spec: Mapping[str, Any] | None, values: Mapping[str, Any] | None = None) -> list[str]:
+def geometry_differences(
+    spec: Mapping[str, Any] | None, values: Mapping[str, Any] | None = None, absent: str = "spec.yaml not recorded"
+) -> list[str]:
     """How a setting differs from the paper's geometry, speed included; empty means like for like."""
-    out = layout_differences(spec, values)
+    out = layout_differences(spec, values, absent)
     _check("path.speed", lookup(spec, "path.speed", values), PAPER_SPEED, out)
     return out
 
 
-def sweep_differences(spec: Mapping[str, Any] | None, ys: Sequence[float]) -> list[str]:
-    """How a t_pose sweep (its spec and its y values, m) differs from the paper's sweep; empty means like for like."""
+def sweep_differences(
+    spec: Mapping[str, Any] | None, ys: Sequence[float], absent: str = "spec.yaml not recorded"
+) -> list[str]:
+    """How a t_pose sweep (its spec and its y values, m) differs from the paper's sweep; empty means like for like
+    (no spec: [`absent`])."""
     if spec is None:
-        return ["spec.yaml not recorded"]
+        return [absent]
     out: list[str] = []
     _check("arm.hover", lookup(spec, "arm.hover"), PAPER_HOVER, out)
     _check("arm.pregrasp", lookup(spec, "arm.pregrasp"), PAPER_PREGRASP, out)

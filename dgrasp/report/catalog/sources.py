@@ -1,7 +1,16 @@
-"""Run discovery: every folder holding a results CSV, read with its spec.yaml and run.json into a Source."""
+"""Run discovery: every folder holding a results CSV, read with its spec.yaml and run.json into a Source.
+
+Nothing damaged is used in silence. A results CSV that cannot be read as its kind (not UTF-8 text, cut mid-line,
+a row of the wrong width, text where a number belongs, a trials.csv whose count or successes summary.csv
+contradicts) raises CorruptFileError naming the file; an empty or header-only one is left out with a note on
+stderr. A spec.yaml or run.json that is present but unreadable is noted and marked in Source.damaged, so a report
+says "corrupt" where it would say "not recorded".
+"""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import re
 from collections.abc import Mapping, Sequence
@@ -10,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import yaml
+
+from dgrasp.errors import note
 
 REQUIRED = {
     "tpose": ("iteration", "y", "t_pose_estimate", "t_pose_actual", "offset", "ik_time_wall", "ik_time_sim"),
@@ -19,12 +29,27 @@ REQUIRED = {
     "examples": ("point", "trial", "kind", "x", "y", "feasible"),
 }
 BOOLEAN_COLUMNS = {"tpose": ("reachable",), "trials": ("success",), "examples": ("feasible",)}
+# Columns that hold text. Every other column holds numbers (blank allowed): a REQUIRED one always, any other one
+# where its file has a number in it (so text among numbers is damage); dotted spec keys (grid columns) and the
+# top-level spec keys may hold either.
+TEXT_COLUMNS = {
+    "tpose": ("reason",),
+    "trials": ("path", "failure_reason", "detail"),
+    "summary": ("path", "config", "failures"),
+    "examples": ("kind",),
+}
+SPEC_KEY_COLUMNS = ("name", "robot", "seed")
+BOOLEAN_TEXT = ("true", "false", "1", "0", "1.0", "0.0")
 SPEC_SUFFIXES = (".yaml", ".yml")
 VALUE_OPTIONS = ("--set", "--grid")
 
 
 class NoResultsError(Exception):
     """A folder given to `plot` or `report` is missing or holds no results."""
+
+
+class CorruptFileError(NoResultsError):
+    """A results file that is there but cannot be used as what its name says; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +89,12 @@ class Source:
     examples: pd.DataFrame | None = None
     spec: Mapping[str, Any] | None = None
     run: RunInfo = field(default_factory=RunInfo)
+    damaged: tuple[str, ...] = ()  # spec.yaml, run.json: present but unreadable (a note said why)
+
+    @property
+    def spec_absent(self) -> str:
+        """Why the source has no spec: "spec.yaml corrupt" or "spec.yaml not recorded"."""
+        return "spec.yaml corrupt" if "spec.yaml" in self.damaged else "spec.yaml not recorded"
 
     @property
     def display(self) -> str:
@@ -99,16 +130,49 @@ def _sources_under(root: Path, prefix_root: bool) -> list[Source]:
     folders = sorted({p.parent for kind in REQUIRED for p in root.rglob(f"{kind}.csv")})
     out = []
     for folder in folders:
-        tables = {kind: read_table(folder / f"{kind}.csv", kind) for kind in REQUIRED}
+        read = {kind: _read_table(folder / f"{kind}.csv", kind) for kind in REQUIRED}
+        tables = {kind: frame for kind, (frame, _) in read.items()}
+        check_counts(folder, tables["trials"], tables["summary"])
+        for kind, (_, empty) in read.items():
+            if empty:
+                note(f"{folder / f'{kind}.csv'}: {empty}; left out")
         if all(t is None for t in tables.values()):
             continue
         rel = folder.relative_to(root).parts
         root_name = root.resolve().name or "run"
         parts = (root_name, *rel) if prefix_root or not rel else rel
-        spec = read_spec(folder)
+        spec, spec_problem = _read_spec(folder)
+        run, run_problem = _read_run_info(folder)
+        damaged = []
+        for name, problem, what in (
+            ("spec.yaml", spec_problem, "settings"),
+            ("run.json", run_problem, "command line"),
+        ):
+            if problem:
+                note(f"{folder / name}: corrupt ({problem}); the run's {what} will show as `{name} corrupt`")
+                damaged.append(name)
         name = str(spec["name"]) if spec and spec.get("name") else None
-        out.append(Source(folder, "/".join(parts), name, spec=spec, run=read_run_info(folder), **tables))
+        out.append(Source(folder, "/".join(parts), name, spec=spec, run=run, damaged=tuple(damaged), **tables))
     return out
+
+
+def check_counts(folder: Path, trials: pd.DataFrame | None, summary: pd.DataFrame | None) -> None:
+    """A folder's trials.csv and summary.csv tell the same trials: as many rows as the summary counts, as many
+    successes. Raises CorruptFileError naming trials.csv when they do not (a cut, emptied or mixed folder)."""
+    path = folder / "trials.csv"
+    if summary is None or not path.is_file():
+        return
+    counted = int(pd.to_numeric(summary["trials"]).sum())
+    held = 0 if trials is None else len(trials)
+    if held != counted:
+        raise CorruptFileError(
+            f"{path}: holds {held} trials but {folder / 'summary.csv'} counts {counted}; the run folder is damaged"
+        )
+    won, said = (0 if trials is None else int(trials["success"].sum())), int(pd.to_numeric(summary["successes"]).sum())
+    if won != said:
+        raise CorruptFileError(
+            f"{path}: holds {won} successes but {folder / 'summary.csv'} counts {said}; the run folder is damaged"
+        )
 
 
 def _unique_labels(sources: list[Source]) -> list[Source]:
@@ -124,11 +188,20 @@ def _unique_labels(sources: list[Source]) -> list[Source]:
 
 def read_spec(folder: Path) -> dict[str, Any] | None:
     """folder/spec.yaml as a nested mapping, or None when absent or unreadable."""
+    return _read_spec(folder)[0]
+
+
+def _read_spec(folder: Path) -> tuple[dict[str, Any] | None, str | None]:
+    """(folder/spec.yaml as a mapping or None, why it is unreadable or None); an absent file is no problem."""
+    from dgrasp.spec import SpecError, read_spec_file
+
+    path = folder / "spec.yaml"
+    if not path.exists():
+        return None, None
     try:
-        data = yaml.safe_load((folder / "spec.yaml").read_text())
-    except (OSError, yaml.YAMLError):
-        return None
-    return data if isinstance(data, dict) else None
+        return read_spec_file(path), None
+    except SpecError as exc:
+        return None, exc.message
 
 
 def spec_name(folder: Path) -> str | None:
@@ -139,17 +212,27 @@ def spec_name(folder: Path) -> str | None:
 
 def read_run_info(folder: Path) -> RunInfo:
     """What folder/run.json records of the command line; an empty RunInfo when it is absent or has no argv."""
+    return _read_run_info(folder)[0]
+
+
+def _read_run_info(folder: Path) -> tuple[RunInfo, str | None]:
+    """(what folder/run.json records, why it is unreadable or None); an absent file is no problem."""
+    path = folder / "run.json"
+    if not path.exists():
+        return RunInfo(), None
     try:
-        data = json.loads((folder / "run.json").read_text())
-    except (OSError, ValueError):
-        return RunInfo()
+        data = json.loads(path.read_bytes())
+    except OSError as exc:
+        return RunInfo(), f"cannot be read: {exc.strerror or exc}"
+    except (ValueError, RecursionError) as exc:
+        return RunInfo(), f"not valid JSON: {str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__}"
     if not isinstance(data, dict):
-        return RunInfo()
+        return RunInfo(), f"holds a JSON {type(data).__name__}, not an object"
     argv = data.get("argv")
     info = parse_argv(argv) if isinstance(argv, list) else RunInfo()
     command, tier = data.get("command"), data.get("tier")
     info = replace(info, tier=str(tier)) if tier else info
-    return replace(info, command=str(command)) if command else info
+    return (replace(info, command=str(command)) if command else info), None
 
 
 def parse_argv(argv: Sequence[Any]) -> RunInfo:
@@ -174,25 +257,97 @@ def parse_argv(argv: Sequence[Any]) -> RunInfo:
 
 
 def read_table(path: Path, kind: str) -> pd.DataFrame | None:
-    """A results CSV with its boolean columns as bool, or None when the file is absent or empty.
+    """A results CSV with its boolean columns as bool, or None when the file is absent; an empty or header-only
+    file is None too, with a note on stderr. Raises CorruptFileError naming the file when it is not a CSV of
+    `kind` (see the module docstring).
 
     Columns beyond REQUIRED[kind] are kept as they are, so newer CSVs with more columns read the same.
     """
-    if not path.is_file():
-        return None
+    frame, empty = _read_table(path, kind)
+    if empty:
+        note(f"{path}: {empty}; left out")
+    return frame
+
+
+def _read_table(path: Path, kind: str) -> tuple[pd.DataFrame | None, str | None]:
+    """(read_table's frame, why an existing file gave none: "empty" or "a header and no rows")."""
+    if not path.exists():
+        return None, None
+    text = _csv_text(path)
+    if not text.strip():
+        return None, "empty"
     try:
-        frame = pd.read_csv(path)
-    except pd.errors.EmptyDataError:
-        return None
-    if frame.empty:
-        return None
+        frame = pd.read_csv(io.StringIO(text))
+    except (pd.errors.ParserError, ValueError) as exc:
+        raise CorruptFileError(f"{path}: not a readable CSV ({str(exc).strip().splitlines()[0][:120]})") from None
     missing = [c for c in REQUIRED[kind] if c not in frame.columns]
     if missing:
-        raise NoResultsError(f"{path}: not a {kind}.csv (missing columns: {', '.join(missing)})")
+        raise CorruptFileError(f"{path}: not a {kind}.csv (missing columns: {', '.join(missing)})")
+    if frame.empty:
+        return None, "a header and no rows"
+    _check_values(frame, path, kind)
     for column in BOOLEAN_COLUMNS.get(kind, ()):
         if column in frame.columns:
             frame[column] = as_bool(frame[column])
-    return frame
+    return frame, None
+
+
+def _csv_text(path: Path) -> str:
+    """The text of a CSV file whose rows all have the header's width; CorruptFileError naming it otherwise."""
+    if not path.is_file():
+        raise CorruptFileError(f"{path}: is not a file")
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise CorruptFileError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise CorruptFileError(f"{path}: holds binary data (a NUL byte at {nul}); not a CSV")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CorruptFileError(f"{path}: not UTF-8 text (byte {exc.start}); not a CSV") from None
+    if text.strip() and not text.endswith("\n"):
+        raise CorruptFileError(f"{path}: its last line is cut short (no line end); the file is truncated")
+    reader = csv.reader(io.StringIO(text), strict=True)
+    try:
+        header = next(reader, [])
+        if len(set(header)) != len(header):
+            raise CorruptFileError(f"{path}: line 1: a column name repeats; not a CSV of dgrasp's")
+        for row in reader:
+            if row and len(row) != len(header):
+                raise CorruptFileError(
+                    f"{path}: line {reader.line_num}: {len(row)} fields where the header has {len(header)}"
+                )
+    except csv.Error as exc:
+        raise CorruptFileError(f"{path}: line {reader.line_num}: not a readable CSV ({exc})") from None
+    return text
+
+
+def _check_values(frame: pd.DataFrame, path: Path, kind: str) -> None:
+    """Numbers where numbers belong and True/False in the boolean columns; CorruptFileError naming the file, the
+    column and the line of the first value that is not."""
+    for column in frame.columns:
+        values = frame[column]
+        if column in BOOLEAN_COLUMNS.get(kind, ()):
+            text = values.dropna().astype(str).str.strip().str.lower()
+            bad = text[~text.isin(BOOLEAN_TEXT)]
+            if not bad.empty:
+                raise CorruptFileError(_bad_value(path, column, bad.index[0], values, "is not True or False"))
+            continue
+        if column in TEXT_COLUMNS.get(kind, ()) or column in SPEC_KEY_COLUMNS or "." in column:
+            continue
+        if pd.api.types.is_numeric_dtype(values) or pd.api.types.is_bool_dtype(values):
+            continue
+        numbers = pd.to_numeric(values, errors="coerce")
+        text = values.notna() & numbers.isna()
+        if text.any() and (column in REQUIRED[kind] or numbers.notna().any()):
+            raise CorruptFileError(_bad_value(path, column, text.idxmax(), values, "is not a number"))
+
+
+def _bad_value(path: Path, column: str, index: Any, values: pd.Series, why: str) -> str:
+    """`path: line N, column C: 'value' why` (line 1 is the header)."""
+    return f"{path}: line {int(index) + 2}, column {column}: {str(values[index])[:40]!r} {why}"
 
 
 def as_bool(values: pd.Series) -> pd.Series:
