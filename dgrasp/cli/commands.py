@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from dgrasp.errors import InputError
+from dgrasp.errors import FRAME_SIDE_PX, InputError, checked_frame_size
 from dgrasp.files import writable_parent
 from dgrasp.runs import preflight
 from dgrasp.runs.folders import default_out_dir, locked_run
@@ -236,8 +236,12 @@ def render(a: RenderArgs) -> int:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """'480x360' -> (480, 360); each side 16 to 4096 pixels."""
+    """'480x360' -> (480, 360); each side within dgrasp.errors.FRAME_SIDE_PX (16 to 4096 pixels)."""
     w, sep, h = text.lower().partition("x")
-    if not (sep and w.isdigit() and h.isdigit() and 16 <= int(w) <= 4096 and 16 <= int(h) <= 4096):
-        raise InputError(f"--size {text}: expected WxH in pixels, each 16 to 4096, e.g. 480x360")
-    return int(w), int(h)
+    lo, hi = FRAME_SIDE_PX
+    sides = (w, h) if sep and all(side.isascii() and side.isdigit() and len(side) <= 5 for side in (w, h)) else ()
+    try:
+        return checked_frame_size(tuple(int(side) for side in sides), "--size")
+    except InputError:
+        shown = text if len(text) <= 40 else text[:39] + "…"
+        raise InputError(f"--size {shown}: expected WxH in pixels, each {lo} to {hi}, e.g. 480x360") from None

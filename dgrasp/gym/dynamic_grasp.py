@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import ClassVar
 
@@ -21,10 +22,11 @@ from gymnasium import spaces
 
 from dgrasp.controllers import controller_class, make_controller
 from dgrasp.controllers.base import Lifted
+from dgrasp.errors import checked_frame_size
 from dgrasp.failures import Failure
 from dgrasp.gym.agent import ActionController, ObservationBuffer, checked_action, observation_keys, observe
 from dgrasp.gym.judge import GraspJudge
-from dgrasp.spec import ExperimentSpec, load_spec, with_overrides
+from dgrasp.spec import ExperimentSpec, SpecError, load_spec, with_overrides
 from dgrasp.trial.env import Env
 from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS
 from dgrasp.trial.run import TrialRun
@@ -46,24 +48,56 @@ BOUNDS = {  # finite bounds of each observation key (the values stay well inside
 
 
 def resolve_spec(spec, overrides) -> ExperimentSpec:
-    """A spec file (str or Path), an ExperimentSpec, or None (the schema's defaults), with `overrides` (a mapping
-    of dotted keys to values) applied and validated; ValueError (a SpecError) naming the key otherwise."""
-    assignments = [f"{key}={_yaml_value(value)}" for key, value in dict(overrides or {}).items()]
+    """A spec file (str or Path), an ExperimentSpec, or None (the schema's defaults), with `overrides` (None or a
+    mapping of dotted keys to values) applied and validated; ValueError naming `overrides` (or a SpecError naming
+    the key) otherwise."""
+    assignments = override_assignments(overrides)
     if isinstance(spec, ExperimentSpec):
         return with_overrides(spec, assignments, "overrides") if assignments else spec
     if spec is None:
         return with_overrides(ExperimentSpec(), assignments, "overrides")
     if isinstance(spec, str | Path):
-        return load_spec(spec, assignments)
+        try:
+            return load_spec(spec, assignments)
+        except SpecError as exc:  # load_spec names its overrides --set; here they came from `overrides`
+            raise SpecError(exc.source.replace("(with --set)", "(with overrides)"), exc.key, exc.message) from None
     raise ValueError(f"spec: expected a spec file path or an ExperimentSpec, got {type(spec).__name__}")
 
 
-def _yaml_value(value) -> str:
+def override_assignments(overrides) -> list[str]:
+    """`overrides` (None, or a mapping of dotted spec keys to values) as --set's "key=value" assignments; a
+    ValueError naming `overrides` for anything else (a list, a string, a key that is not a dotted name, a value
+    that is not plain data)."""
+    if overrides is None:
+        return []
+    if not isinstance(overrides, Mapping):
+        raise ValueError(
+            f"overrides: expected a mapping of dotted spec keys to values, e.g. {{'path.speed': 0.3}}, "
+            f"got {type(overrides).__name__} {_short(overrides)}"
+        )
+    assignments = []
+    for key, value in overrides.items():
+        if not isinstance(key, str) or not key.strip() or "=" in key:
+            raise ValueError(f"overrides: key {_short(key)} is not a dotted spec key such as 'path.speed'")
+        assignments.append(f"{key.strip()}={_yaml_value(key, value)}")
+    return assignments
+
+
+def _yaml_value(key: str, value) -> str:
     import json
 
-    if isinstance(value, tuple):
-        value = list(value)
-    return json.dumps(value)  # JSON is YAML: the value is parsed and validated like --set's
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"overrides: {key}: {value!r} is not a finite number")
+    try:  # JSON is YAML: the value is parsed and validated like --set's; numpy scalars and arrays become plain
+        plain = value.tolist() if isinstance(value, np.ndarray | np.generic) else value
+        return json.dumps(list(plain) if isinstance(plain, tuple) else plain, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"overrides: {key}: {_short(value)} is not a plain value ({exc})") from None
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 class DynamicGraspEnv(gymnasium.Env):
@@ -99,6 +133,7 @@ class DynamicGraspEnv(gymnasium.Env):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.scripted, self.n, self.shaping = controller, int(n_observations), float(shaping)
         self.render_mode, self.metadata = render_mode, {**self.metadata, "render_fps": self.control_hz}
+        render_size = checked_frame_size(render_size, "render_size")  # as the CLI's --size: 16 to 4096 px a side
         self._camera = _frame_camera(camera, render_size) if render_mode else None
         self.env = Env(self.experiment, visual=True if render_mode else None)
         n_joints = len(self.env.res.q_pregrasp)

@@ -10,6 +10,7 @@ import dataclasses
 
 import numpy as np
 
+from dgrasp.errors import checked_frame_size
 from dgrasp.sim.camera import PRESETS, Camera, CameraPose
 
 # The overview of scene.png: further back than "oblique", so that the side (perception) camera is in the picture.
@@ -17,11 +18,13 @@ OVERVIEW = CameraPose(eye=(1.2, -1.9, 1.2), target=(0.7, 0.0, 0.2), fov=42.0)
 
 
 def camera_pose(preset: str, width: int, height: int) -> CameraPose:
-    """The pose of a preset (dgrasp/sim/camera.py PRESETS, or "overview") rendered at width × height pixels."""
+    """The pose of a preset (dgrasp/sim/camera.py PRESETS, or "overview") rendered at width × height pixels (each
+    within dgrasp.errors.FRAME_SIDE_PX: TinyRenderer divides by zero or aborts outside it)."""
     poses = {**PRESETS, "overview": OVERVIEW}
     if preset not in poses:
         raise ValueError(f"camera preset {preset!r}: expected one of {', '.join(PRESETS)}")
-    return dataclasses.replace(poses[preset], width=int(width), height=int(height))
+    width, height = checked_frame_size((width, height), "frame size")
+    return dataclasses.replace(poses[preset], width=width, height=height)
 
 
 class FrameCamera:

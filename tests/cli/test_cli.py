@@ -85,6 +85,9 @@ def test_set_on_a_key_that_does_not_exist(tmp_path):
         (["evaluate", "SPEC", "--backend", "mpi"], "--backend"),
         (["sweep-tpose", "SPEC", "--points", "1"], "--points"),
         (["render", "SPEC", "--size", "big"], "--size"),
+        (["render", "SPEC", "--size", "0x0"], "--size 0x0: expected WxH in pixels, each 16 to 4096"),
+        (["render", "SPEC", "--size", "4097x16"], "--size 4097x16"),
+        (["render", "SPEC", "--size", "9" * 5000 + "x16"], "--size 9999"),
         (["frobnicate"], "No such command"),
     ],
 )

@@ -155,3 +155,58 @@ def test_the_observation_carries_each_observed_yaw_wrapped_and_flags_the_unseen(
     np.testing.assert_allclose(obs["object_yaw"], [0.0, 3.5 - 2 * np.pi, 0.0, 0.0], atol=1e-6)  # newest first
     np.testing.assert_array_equal(obs["object_yaw_valid"], [0.0, 1.0, 0.0, 0.0])
     np.testing.assert_array_equal(obs["object_valid"], [1.0, 1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [["path.speed=0.3"], "path.speed=0.3", ("path.speed", 0.3), [("path.speed", 0.3)], 0.3, b"x", "", []],
+)
+def test_overrides_that_are_not_a_mapping_are_refused_naming_overrides(overrides):
+    with pytest.raises(ValueError, match=r"^overrides: expected a mapping of dotted spec keys to values"):
+        make(overrides=overrides)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({1: 0.3}, "overrides: key 1 is not a dotted spec key"),
+        ({"path.speed=0.3": 1}, "overrides: key 'path.speed=0.3' is not a dotted spec key"),
+        ({"path.speed": float("nan")}, "overrides: path.speed: nan is not a finite number"),
+        ({"path.speed": object()}, "overrides: path.speed: <object object"),
+        ({"path.speed": "fast"}, "smoke.yaml (with overrides): path.speed:"),
+    ],
+)
+def test_a_bad_key_or_value_in_overrides_is_named(overrides, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        make(overrides=overrides)
+
+
+def test_any_mapping_is_taken_as_overrides_numpy_values_too():
+    from types import MappingProxyType
+
+    env = make(overrides=MappingProxyType({"path.speed": np.float64(0.25), "sim.max_sim_s": np.int64(9)}))
+    assert env.unwrapped.experiment.path.speed == 0.25 and env.unwrapped.experiment.sim.max_sim_s == 9
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "size", [(0, 0), (0, 48), (-5, 10), (64, -1), (15, 64), (64, 4097), (10**9, 10), (64.0, 48), (True, 48),
+             (64,), (64, 48, 3), "64x48", None, np.array([64, 48])],
+)  # fmt: skip
+def test_a_bad_render_size_is_refused_naming_it_with_the_clis_bounds(size):
+    """A zero side divided by zero and a negative one aborted the interpreter: refused at construction, with or
+    without a render mode, before any world exists."""
+    from dgrasp.errors import FRAME_SIDE_PX, InputError
+
+    assert FRAME_SIDE_PX == (16, 4096)  # the CLI's --size bounds, one definition
+    for mode in ("rgb_array", None):
+        with pytest.raises(InputError, match=r"^render_size: expected \(width, height\) in pixels, each an integer "):
+            make(render_mode=mode, render_size=size)
+
+
+def test_the_smallest_render_size_renders():
+    env = make(render_mode="rgb_array", render_size=[16, 16])
+    env.reset(seed=0)
+    frame = env.render()
+    env.close()
+    assert frame.shape == (16, 16, 3) and frame.dtype == np.uint8
