@@ -26,6 +26,7 @@ class Failure(str, Enum):
     CRASH = "crash"
     ERROR = "error"
     PLANNER_ERROR = "planner_error"  # last: a reason's place sets its colour in the figures (keep the others')
+    NEVER_SEEN = "never_seen"  # after the others: a reason's place sets its colour
 
     @property
     def meaning(self) -> str:
@@ -56,6 +57,8 @@ MEANINGS = {
     Failure.ERROR: "an exception inside dgrasp while running the trial (a bug: the detail column has it)",
     Failure.PLANNER_ERROR: "a library the controller plans with (the online trajectory generator, a solver) "
     "failed on the trial's state; the trial ended there and keeps what it measured (the detail names the error)",
+    Failure.NEVER_SEEN: "the observer never saw the object (out of the camera's view or hidden for the whole trial), "
+    "so nothing could be predicted or planned",
 }
 
 REASONS = tuple(f.value for f in Failure)

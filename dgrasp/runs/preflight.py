@@ -182,6 +182,47 @@ def check_camera(spec: ExperimentSpec, source: str) -> None:
         raise SpecError(
             source, "observer.eye", f"{pose.eye} looks straight along the camera's up axis {pose.up}; move it sideways"
         )
+    seen = path_in_view(spec, pose)
+    if not seen:
+        key = "observer.eye" if spec.observer.eye is not None or spec.observer.target is not None else "observer.camera"
+        raise SpecError(
+            source,
+            key,
+            f"the camera at {list(pose.eye)} looking at {list(pose.target)} ({pose.fov:g}° field of view) never has "
+            f"the object's path in view within the first {_view_span(spec):g} s: every trial would see nothing",
+        )
+
+
+VIEW_SAMPLES = 400  # points of the path checked against a camera's view (bounded, whatever the spec's times)
+
+
+def _view_span(spec: ExperimentSpec) -> float:
+    """How long the path is checked against the camera's view (s): the planning horizon or the trial's budget."""
+    return min(spec.planner.horizon, spec.sim.max_sim_s)
+
+
+def path_in_view(spec: ExperimentSpec, pose) -> bool:
+    """Whether some point of the object's path (its centre, at the carrier's height) within the view span comes into
+    the camera's view, with the object's half-size as margin: VIEW_SAMPLES points; a posed belt (path.pose) at its
+    ranges' midpoints and at four draws from them."""
+    from dgrasp.motion import paths
+    from dgrasp.spec.camera_view import in_view
+    from dgrasp.spec.path_section import ROBOT_BASE_XY
+
+    ts = np.linspace(0.0, _view_span(spec), VIEW_SAMPLES)
+    z = spec.scene.belt_height + spec.object.footprint / 2
+    base = ROBOT_BASE_XY[spec.robot]
+    for rng in (None, *(np.random.default_rng(i) for i in range(4))):  # a posed belt: its midpoint, then draws
+        xy = paths.from_spec(spec.path, rng=rng, base=base).position(ts)
+        points = np.column_stack([xy, np.full(len(ts), z)])
+        aspect = pose.width / pose.height
+        if in_view(
+            points, pose.eye, pose.target, pose.up, pose.fov, aspect, pose.near, pose.far, spec.object.footprint / 2
+        ).any():
+            return True
+        if getattr(spec.path, "pose", None) is None:
+            return False
+    return False
 
 
 def check_pregrasp(specs, source: str) -> None:

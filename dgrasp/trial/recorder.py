@@ -20,6 +20,8 @@ TRIALS_SCHEMA = (
 )
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
 WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
+# The failures a trial whose observer never saw the object ends with for want of a prediction: it ends never_seen.
+BLIND_FAILURES = (Failure.NOT_CONVERGED.value, Failure.TIMEOUT.value, Failure.NOT_ATTEMPTED.value)
 ACCEL_WINDOW_S = 0.05  # measured joint accelerations are averaged over this (s)
 NAN = float("nan")
 
@@ -260,6 +262,11 @@ class Recorder:
     def result(self, controller, t_end: float, wall: float) -> TrialResult:
         spec, env = self.spec, self.env
         self._joint_peaks()
+        seen = env.observer.stats()
+        if self.failure in BLIND_FAILURES and seen.frames > 0 and seen.frames_missed == seen.frames:
+            why = f"{seen.frames_out_of_view} out of view, {seen.frames_occluded} hidden by another body"
+            self.failure = Failure.NEVER_SEEN.value
+            self.detail = f"none of the observer's {seen.frames} frames showed the object ({why}); {self.detail}"
         pred_error = NAN
         if self.predicted_at_intercept is not None and self.actual_at_intercept is not None:
             pred_error = float(np.linalg.norm(self.predicted_at_intercept - self.actual_at_intercept))
@@ -289,7 +296,7 @@ class Recorder:
                 "pose_distance": float(pose.distance) if pose is not None else NAN,
                 "pose_angle": float(pose.angle) if pose is not None else NAN,
                 **asdict(controller.metrics()),
-                **asdict(env.observer.stats()),
+                **asdict(seen),
                 "frames_missed_watching": self.missed_watching,
                 "sim_s": float(t_end),
                 "wall_s": wall,
