@@ -33,7 +33,7 @@ def run_dir(out: str | None, spec: ExperimentSpec, command: str) -> Path:
 
 
 def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out, workers, sets) -> int:
-    from dgrasp.runs.measurements import sweep_to_folder
+    from dgrasp.runs.measurements import UnusableTable, sweep_to_folder
     from dgrasp.tpose import sweep
 
     s = load(spec_path, sets)
@@ -43,8 +43,12 @@ def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out,
         raise InputError(f"{spec_path}: {exc}") from None
     out_dir = run_dir(out, s, "sweep-tpose")
     preflight.check_pregrasp([s], str(spec_path) if not sets else f"{spec_path} (with --set)")
-    with locked_run(out_dir, sys.argv):
-        frame = sweep_to_folder(s, ys, out_dir, workers=workers)
+    try:
+        with locked_run(out_dir, sys.argv):
+            frame = sweep_to_folder(s, ys, out_dir, workers=workers)
+    except UnusableTable as exc:
+        typer.echo(f"dgrasp sweep-tpose: {exc}; see {out_dir / 'run.json'}", err=True)
+        return 1
     typer.echo(sweep.summary_text(frame))
     return 0
 

@@ -12,23 +12,36 @@ from dgrasp.files import atomic_write_csv, atomic_write_json
 from dgrasp.jobs import rich_progress
 from dgrasp.runs.folders import RunFolder
 from dgrasp.spec import ExperimentSpec
-from dgrasp.tpose import sweep
+from dgrasp.tpose import checks, sweep
 from dgrasp.trial import trace
+
+
+class UnusableTable(ValueError):
+    """A sweep measured a table that dgrasp's own check refuses (dgrasp.tpose.checks.line_points, e.g. no point
+    reachable): tpose.csv is not written and run.json ends `failed` with the reason."""
 
 
 def sweep_to_folder(
     spec: ExperimentSpec, ys: np.ndarray, out_dir: Path, workers: int | None = None, tier: str | None = None
 ) -> pd.DataFrame:
     """The `sweep-tpose` command: measure t_pose at each y (m) and write tpose.csv, tpose.json, spec.yaml and
-    run.json (with the `reproduce` tier that ran it, if one did)."""
+    run.json (with the `reproduce` tier that ran it, if one did). A table that fails dgrasp's own check (the one
+    every table passes before a planner reads it) is not written: UnusableTable, run.json `failed`."""
     run = RunFolder(out_dir, "sweep-tpose", spec).start()
     try:
         with rich_progress("t_pose sweep", len(ys)) as progress:
             frame = sweep.run_sweep(spec, ys, workers=workers, progress=progress)
+        try:
+            checks.line_points(frame, spec.scene.table_y, checks.max_t_pose(sweep.table_key(spec)))
+        except ValueError as exc:
+            raise UnusableTable(
+                f"{run.path / 'tpose.csv'}: not written: the measured table fails dgrasp's check ({exc})"
+            ) from None
         atomic_write_csv(run.path / "tpose.csv", frame)
         atomic_write_json(run.path / "tpose.json", sweep.table_key(spec))
     except BaseException as exc:
-        run.finish("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=repr(exc))
+        why = str(exc) if isinstance(exc, UnusableTable) else repr(exc)
+        run.finish("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=why)
         raise
     run.finish("ok", points=len(frame), **({"tier": tier} if tier else {}))
     return frame

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from dgrasp.planning.plans import PREGRASP_YAW
-from dgrasp.spec import ExperimentSpec
+from dgrasp.spec import ExperimentSpec, SpecError
 
 TABLE_FORMAT = 2  # bump when the sweep's method changes, so cached tables are rebuilt
 AUTO_RANGE = (0.7, -0.7)  # y range of auto-built tables (m); unreachable points are kept as NaN
@@ -38,14 +38,25 @@ COLUMNS = [
 
 
 def y_values(points: int, y_start: float, y_end: float, spec: ExperimentSpec) -> np.ndarray:
-    """`points` y values from y_start (iteration 0) to y_end, checked against the table (m)."""
+    """`points` y values from y_start (iteration 0) to y_end (m), checked against the table and against what every
+    t_pose table must be (dgrasp.tpose.checks.line_points): at least 2 points, each one different, in one direction.
+    Raises ValueError naming the option."""
     lo, hi = spec.scene.table_y
     for name, v in (("--y-start", y_start), ("--y-end", y_end)):
         if not (np.isfinite(v) and lo <= v <= hi):
             raise ValueError(f"{name} {v}: outside the table's y extent [{lo}, {hi}] (scene.table_y)")
     if points < 2:
         raise ValueError("--points must be at least 2")
-    return np.linspace(y_start, y_end, points)
+    if y_start == y_end:
+        raise ValueError(f"--y-start and --y-end are both {y_start:g}: a sweep needs two different ends")
+    ys = np.linspace(y_start, y_end, points)
+    steps = np.diff(ys)
+    if not ((steps > 0).all() or (steps < 0).all()):
+        raise ValueError(
+            f"--points {points} from {y_start:g} to {y_end:g}: steps of {abs(y_end - y_start) / (points - 1):.3g} m "
+            "repeat y values in floating point; use fewer points or a wider range"
+        )
+    return ys
 
 
 def table_key(spec: ExperimentSpec) -> dict:
@@ -68,10 +79,18 @@ def table_key(spec: ExperimentSpec) -> dict:
 
 def auto_ys(spec: ExperimentSpec | None) -> np.ndarray:
     """The y values of an auto-built table (m): AUTO_RANGE in AUTO_STEP steps, within the table (spec None: the
-    whole AUTO_RANGE)."""
+    whole AUTO_RANGE). Raises SpecError naming scene.table_y when that leaves fewer than 2 points."""
     lo, hi = spec.scene.table_y if spec is not None else (-np.inf, np.inf)
     y_start, y_end = min(AUTO_RANGE[0], hi), max(AUTO_RANGE[1], lo)
-    return np.round(np.arange(y_start, y_end - AUTO_STEP / 2, -AUTO_STEP), 6)
+    ys = np.round(np.arange(y_start, y_end - AUTO_STEP / 2, -AUTO_STEP), 6)
+    if len(ys) < 2:
+        raise SpecError(
+            f"spec {spec.name!r}" if spec is not None else "spec",
+            "scene.table_y",
+            f"[{lo:g}, {hi:g}] holds {len(ys)} of the auto t_pose table's y points (every {AUTO_STEP:g} m from "
+            f"{AUTO_RANGE[0]:g} to {AUTO_RANGE[1]:g} m) and a table needs 2; name one with planner.tpose_table",
+        )
+    return ys
 
 
 def sweep_yaw(spec: ExperimentSpec) -> float:

@@ -96,3 +96,25 @@ def test_a_table_given_by_path_is_checked_against_the_spec(swept):
     fetch = with_overrides(spec, ["robot=fetch"])
     with pytest.raises(SpecError, match="robot"):
         cache.line_table(fetch)
+
+
+def test_the_table_sweep_tpose_writes_loads_as_a_planner_table(swept):
+    out, _ = swept
+    spec = load_spec(TPOSE)
+    table = cache.load_table(out / "tpose.csv", sweep.table_key(spec), spec.scene.table_y)
+    assert np.allclose(table.y, [-0.4, -0.2, 0.0, 0.2, 0.4]) and np.isfinite(table.t_pose).all()  # sorted by y
+
+
+def test_a_sweep_that_measures_an_unusable_table_writes_no_table_and_says_why(tmp_path):
+    """Every point out of reach: dgrasp's table check refuses that table, so sweep-tpose does not write it."""
+    out = tmp_path / "far"
+    args = ["--set", "scene.table_y=[-2, 2]", "--y-start", "1.9", "--y-end", "1.8", "--points", "2", "--workers", "1"]
+    result = runner.invoke(app, ["sweep-tpose", TPOSE, *args, "--out", str(out)])
+    assert result.exit_code == 1
+    assert result.stderr.strip().splitlines() == [
+        f"dgrasp sweep-tpose: {out / 'tpose.csv'}: not written: the measured table fails dgrasp's check (no point is "
+        f"reachable); see {out / 'run.json'}"
+    ]
+    assert not (out / "tpose.csv").exists() and not (out / "tpose.json").exists()
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and "no point is reachable" in info["error"]
