@@ -64,9 +64,9 @@ def run_sweep_fixture() -> pd.DataFrame:
 
 
 def wall_clock_columns() -> tuple[str, ...]:
-    from dgrasp.trial.run import WALL_CLOCK_COLUMNS
+    from dgrasp.runs.tables import wall_clock_columns
 
-    return (*WALL_CLOCK_COLUMNS, "ik_time_wall")
+    return tuple(c for cols in wall_clock_columns().values() for c in cols)
 
 
 def platform_fingerprint() -> dict:

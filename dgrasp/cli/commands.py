@@ -13,10 +13,11 @@ from pathlib import Path
 import typer
 
 from dgrasp.errors import FRAME_SIDE_PX, InputError, checked_frame_size
+from dgrasp.failures import Failure
 from dgrasp.files import writable_parent
 from dgrasp.runs import preflight
 from dgrasp.runs.folders import default_out_dir, locked_run
-from dgrasp.spec import ExperimentSpec, load_spec
+from dgrasp.spec import ExperimentSpec, SpecError, load_spec
 from dgrasp.spec.grid import load_for_grid
 from dgrasp.tpose import cache as tables
 
@@ -234,7 +235,12 @@ def render(a: RenderArgs) -> int:
     tables.check_tables([s])
     preflight.check_pregrasp([s], str(a.spec))
     tables.prepare_tables([s])
-    info = engine.render_trial(s, a.trial, path, fps=a.fps, width=width, height=height, camera=a.camera)
+    try:
+        info = engine.render_trial(s, a.trial, path, fps=a.fps, width=width, height=height, camera=a.camera)
+    except engine.NothingToRender as exc:  # the trial fails at its set-up (an object too wide to grasp, ...)
+        source = str(a.spec) if not a.sets else f"{a.spec} (with --set)"
+        key = "object" if exc.result.failure_reason == Failure.UNGRASPABLE.value else ""
+        raise SpecError(source, key, str(exc)) from None
     typer.echo(engine.summary_text(info))
     return 0
 

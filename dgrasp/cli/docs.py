@@ -11,9 +11,19 @@ from pathlib import Path
 from dgrasp.failures import markdown_list
 from dgrasp.spec import reference_markdown
 
+
+def wall_clock_text() -> str:
+    """The wall-clock columns of each run-folder file (dgrasp.runs.tables.wall_clock_columns), one line."""
+    from dgrasp.runs.tables import wall_clock_columns
+
+    parts = [f"`{name}`: " + ", ".join(f"`{c}`" for c in cols) for name, cols in wall_clock_columns().items()]
+    return "; ".join(parts) + ".\n"
+
+
 BLOCKS: dict[str, dict[str, Callable[[], str]]] = {  # file (from the repository root) → block name → its text
-    "README.md": {"failure-reasons": markdown_list},
+    "README.md": {"failure-reasons": markdown_list, "wall-clock-columns": wall_clock_text},
     "docs/spec.md": {"spec-reference": reference_markdown},
+    "docs/cli.md": {"wall-clock-columns": wall_clock_text},
 }
 
 

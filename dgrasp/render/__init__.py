@@ -8,7 +8,14 @@ an MP4 (sinks.py). Rendering only reads the world, so the trial's row is the one
 May import: trial, controllers, sim, tpose, report, planning, motion, spec, and dgrasp's shared modules.
 """
 
-from dgrasp.render.animation import RenderInfo, expected_frames, render_trial, row_differences, summary_text
+from dgrasp.render.animation import (
+    NothingToRender,
+    RenderInfo,
+    expected_frames,
+    render_trial,
+    row_differences,
+    summary_text,
+)
 from dgrasp.render.overlay import INTERCEPT, PREDICTED, TRUTH, Overlay, project
 from dgrasp.render.scene import scene_image, write_scene
 from dgrasp.render.sinks import FORMATS, HOLD_S, check_output, have_ffmpeg
@@ -19,6 +26,7 @@ __all__ = [
     "INTERCEPT",
     "PREDICTED",
     "TRUTH",
+    "NothingToRender",
     "Overlay",
     "RenderInfo",
     "check_output",

@@ -50,6 +50,18 @@ class RenderInfo:
     unchanged: bool  # the row equals the unrendered run's (wall-clock columns aside)
 
 
+class NothingToRender(ValueError):
+    """The trial ends before its first frame (it failed at its set-up, e.g. an `ungraspable` object): `result` is
+    its row, which says why. Raised before anything is written."""
+
+    def __init__(self, result: TrialResult):
+        self.result = result
+        why = f"{result.failure_reason} ({result.detail})" if result.detail else result.failure_reason
+        super().__init__(
+            f"trial {result.trial} ends at its start as {why or 'a success'}, before its first frame: nothing to render"
+        )
+
+
 # -- checks -----------------------------------------------------------------------------------------------------
 
 
@@ -109,7 +121,7 @@ class FrameRecorder:
 
     def finish(self, result: TrialResult, path: Path) -> None:
         if self.pending is None:
-            raise RuntimeError("the trial ended before the first frame was rendered")
+            raise NothingToRender(result)
         self._emit(outcome_text(result))
         start = time.perf_counter()
         self.sink.finish(path)
@@ -149,8 +161,9 @@ def render_trial(
 ) -> RenderInfo:
     """Re-run trial `trial` of `spec` and write it as an animated GIF (or MP4) to `path`.
 
-    Raises ValueError for a bad `path` (see `check_output`) or camera preset. The trial runs twice: once plain (its
-    row is the reference, and its length sizes the progress bar), once rendered.
+    Raises ValueError for a bad `path` (see `check_output`) or camera preset, and NothingToRender, before writing
+    anything, for a trial that ends before its first frame. The trial runs twice: once plain (its row is the
+    reference, and its length sizes the progress bar), once rendered.
     """
     from dgrasp.jobs import rich_progress
     from dgrasp.sim.render_frames import FrameCamera, camera_pose
@@ -164,6 +177,8 @@ def render_trial(
     dt = 1.0 / spec.sim.rate_hz
     t_start = start_time(spec)
     total = expected_frames(t_start, plain.sim_s, fps, dt)
+    if total == 0:
+        raise NothingToRender(plain)
     kind = "" if spec.name == spec.path.type else f", {spec.path.type}"
     title = f"{spec.name}{kind}, {spec.path.speed:g} m/s, trial {trial}"
     sink = Mp4Sink(path, fps) if path.suffix.lower() == ".mp4" else GifSink(fps)

@@ -11,6 +11,17 @@ import pandas as pd
 from dgrasp.spec.grid import GridPoint
 from dgrasp.stats import wilson_interval
 
+SUMMARY_WALL_CLOCK_COLUMNS = ("wall_s_total",)  # summary.csv's columns of wall time (s)
+
+
+def wall_clock_columns() -> dict[str, tuple[str, ...]]:
+    """Every run-folder file's columns of wall time (s), which differ between identical runs (the rest are equal bit
+    for bit): each file's own constant, gathered here for the documents and the determinism tests."""
+    from dgrasp.tpose.sweep import WALL_CLOCK_COLUMNS as TPOSE
+    from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS as TRIALS
+
+    return {"trials.csv": TRIALS, "summary.csv": SUMMARY_WALL_CLOCK_COLUMNS, "tpose.csv": TPOSE}
+
 
 def trials_frame(records: list[dict], points: Sequence[GridPoint]) -> pd.DataFrame:
     """trials.csv: one row per trial, sorted by setting (grid order) and trial; grid keys as leading columns."""
@@ -86,7 +97,7 @@ def summary_text(summary: pd.DataFrame) -> str:
         not in (
             "config",
             "sim_s_total",
-            "wall_s_total",
+            *SUMMARY_WALL_CLOCK_COLUMNS,
             "success_low95",
             "success_high95",
             "t_converged_mean",

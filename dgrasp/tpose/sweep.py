@@ -18,6 +18,7 @@ from dgrasp.spec import ExperimentSpec, SpecError
 TABLE_FORMAT = 2  # bump when the sweep's method changes, so cached tables are rebuilt
 AUTO_RANGE = (0.7, -0.7)  # y range of auto-built tables (m); unreachable points are kept as NaN
 AUTO_STEP = 0.01
+WALL_CLOCK_COLUMNS = ("ik_time_wall",)  # tpose.csv's columns of wall time (s): they differ between identical sweeps
 
 COLUMNS = [
     "iteration",

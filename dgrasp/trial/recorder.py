@@ -19,7 +19,7 @@ TRIALS_SCHEMA = (
     1  # the version of trials.csv's columns (run.json records it): raised when one is dropped, renamed or moved
 )
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 3.0)  # prediction error is reported this far ahead of the decision (s)
-WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")
+WALL_CLOCK_COLUMNS = ("plan_wall_s", "wall_s", "compute_wall_s")  # trials.csv's columns of wall time (s)
 # The failures a trial whose observer never saw the object ends with for want of a prediction: it ends never_seen.
 BLIND_FAILURES = (Failure.NOT_CONVERGED.value, Failure.TIMEOUT.value, Failure.NOT_ATTEMPTED.value)
 ACCEL_WINDOW_S = 0.05  # measured joint accelerations are averaged over this (s)

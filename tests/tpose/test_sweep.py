@@ -15,7 +15,7 @@ from tests.conftest import EXPERIMENTS
 pytestmark = pytest.mark.sim
 runner = CliRunner()
 TPOSE = str(EXPERIMENTS / "tpose.yaml")
-WALL = ["ik_time_wall"]
+WALL = list(sweep.WALL_CLOCK_COLUMNS)
 
 
 @pytest.fixture(scope="module")
