@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import cProfile
+import os
 import pstats
 import sys
 import time
@@ -200,6 +201,38 @@ def bench_workers(per_worker: int, rounds: int = 8) -> list[dict]:
     ]
 
 
+def bench_batch_shape(n: int, rounds: int = 3) -> list[dict]:
+    """Seconds of a batch of n settings × 1 trial against n trials of 1 setting, with a stand-in trial job (no
+    simulation: the batch's own bookkeeping, the journal and the tables it keeps current, is all there is), in
+    alternating rounds; each in its own fresh run folder, the checks before it (plan) not timed."""
+    import tempfile
+    from unittest import mock
+
+    from dgrasp.runs import batch
+
+    spec = load_spec(ROOT / "experiments" / "smoke.yaml")
+    speeds = ",".join(f"{0.05 + 0.25 * i / n:.6f}" for i in range(n))
+    shapes = {"wide": ([f"path.speed={speeds}"], 1), "deep": ([], n)}
+    seconds = {name: [] for name in shapes}
+    with tempfile.TemporaryDirectory() as tmp, mock.patch.object(batch, "_trial_job", jobs.stand_in_trial):
+        for r in range(rounds):
+            for name, (grid, trials) in shapes.items():
+                points = batch.grid_points(spec, grid)
+                opts = batch.BatchOptions(trials, workers=2)
+                planned = batch.Batch(spec, tuple(points), Path(tmp) / f"{name}{r}", opts, None)
+                start = time.perf_counter()
+                with open(os.devnull, "w") as quiet, contextlib.redirect_stderr(quiet):
+                    batch.run(planned)
+                seconds[name].append(time.perf_counter() - start)
+    wide, deep = (float(np.median(seconds[k])) for k in ("wide", "deep"))
+    note = f"median of {rounds} alternating rounds, stand-in trials on 2 workers"
+    return [
+        row(f"batch of {n} settings x 1 trial", wide, "s", note),
+        row(f"batch of 1 setting x {n} trials", deep, "s", note),
+        row("wide batch vs deep batch", wide / deep, "x", "bookkeeping alone: the floor is within 1.2"),
+    ]
+
+
 def bench_rss(per_worker: int, workers: int = 2) -> list[dict]:
     """Each worker's RSS after its first trial and after its last, over `per_worker` trials each."""
     spec_json = load_spec(LINEAR).model_dump_json()
@@ -259,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         lambda: bench_workers(32 if quick else 96),
         lambda: bench_rss(args.rss_trials or (200 if quick else 2000)),
         lambda: bench_gym(3, 2 if quick else 4),
+        lambda: bench_batch_shape(300 if quick else 1000),
     ]
     if args.gym:
         parts = parts[-1:]

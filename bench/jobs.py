@@ -18,3 +18,14 @@ def trial_rss(spec_json: str, trial: int) -> tuple[int, int, bool]:
 
     result = run_trial(ExperimentSpec.model_validate_json(spec_json), trial)
     return os.getpid(), rss_bytes(), result.success
+
+
+def stand_in_trial(spec_json: str, trial: int) -> dict:
+    """A trial job that runs no simulation: a recorded trial row of `spec_json` at once, so a batch's own
+    bookkeeping (journal, tables, summary) is all that is timed."""
+    from dgrasp.failures import Failure
+    from dgrasp.spec import ExperimentSpec
+    from dgrasp.trial.recorder import failed_result
+
+    spec = ExperimentSpec.model_validate_json(spec_json)
+    return {"row": failed_result(spec, trial, Failure.NOT_CONVERGED, "stand-in").row(), "example": None}

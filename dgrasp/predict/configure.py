@@ -39,6 +39,21 @@ def predictor_for(spec) -> PathPredictor:
     )
 
 
+def _effective_omega(spec) -> float:
+    """The ω (rad/s) the fit uses: the predictor's own, else the path's; signed by the direction on a circle."""
+    p = spec.predictor
+    omega = p.omega if isinstance(p.omega, float) else paths.path_omega(spec.path)
+    if p.oscillation == "circle":
+        omega = omega * getattr(spec.path, "direction", 1)
+    return omega
+
+
+def convergence_key(spec) -> str:
+    """Everything convergence_warning(spec) depends on, as text: settings with equal keys get the same answer."""
+    parts = (spec.predictor.model_dump_json(), spec.observer.model_dump_json(), spec.planner.horizon)
+    return repr((*parts, _effective_omega(spec)))
+
+
 def std_floor(spec) -> float:
     """The smallest prediction standard error (m) the convergence test can ever see for this spec: with exact
     noise variance, over the predictor's horizon, at the best moment within the planning horizon.
@@ -50,9 +65,7 @@ def std_floor(spec) -> float:
     noise = obs.noise_std if obs.type == "ground_truth" else max(obs.noise_std, CAMERA_NOISE)
     if noise == 0 or p.converge_std is None:
         return 0.0
-    omega = p.omega if isinstance(p.omega, float) else paths.path_omega(spec.path)
-    if p.oscillation == "circle":
-        omega = omega * getattr(spec.path, "direction", 1)
+    omega = _effective_omega(spec)
     lam = forgetting_factor(spec)
     fit = PathRLS(p.degree, omega, oscillation=p.oscillation, lam=lam, delta=p.delta)
     memory = np.inf if lam == 1 else 1 / (obs.rate_hz * (1 - lam))

@@ -51,30 +51,38 @@ __all__ = [
 ]
 
 REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
+REFRESH_SHARE = 0.05  # and at most this share of the run's time: the next rewrite waits 1/share × the last one
 EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
 JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
 ERRORED = frozenset(f.value for f in JOB_FAILURES.values())  # reasons that mean dgrasp failed, not the grasp
 
 
+REACH_CHUNK = 50  # reach checks per job: the arm's IK solver is built once a job
+
+
 def check_feasible(points: Sequence[GridPoint], workers: int | None = None, source: str = "spec") -> None:
-    """Before any trial runs: each point's path must come within the arm's reach. Raises SpecError."""
+    """Before any trial runs: each point's path must come within the arm's reach. Raises SpecError naming the
+    first point (in grid order) that does not."""
     distinct = {}
     for point in points:
         distinct.setdefault(sections_json(point.spec, "reach"), point)
-    jobs = [runner.Job(str(i), _reach_job, (p.spec.model_dump_json(),)) for i, p in enumerate(distinct.values())]
-    for result, point in zip(runner.run_jobs(jobs, workers=workers), distinct.values(), strict=True):
+    todo = list(distinct.values())
+    per_job = max(1, min(REACH_CHUNK, -(-len(todo) // max(1, workers or runner.default_workers()))))
+    chunks = [todo[i : i + per_job] for i in range(0, len(todo), per_job)]
+    jobs = [runner.Job(str(i), _reach_job, tuple(p.spec.model_dump_json() for p in c)) for i, c in enumerate(chunks)]
+    for result, chunk in zip(runner.run_jobs(jobs, workers=workers), chunks, strict=True):
         if not result.ok:
             raise RuntimeError(f"reach check failed: {result.error}\n{result.detail}")
-        reachable, detail = result.value
-        if not reachable:
-            where = point.label() if point.values else ""
-            raise SpecError(source if not where else f"--grid {where}", "path", detail)
+        for (reachable, detail), point in zip(result.value, chunk, strict=True):
+            if not reachable:
+                where = point.label() if point.values else ""
+                raise SpecError(source if not where else f"--grid {where}", "path", detail)
 
 
-def _reach_job(spec_json: str) -> tuple[bool, str]:
-    from dgrasp.sim.reach import path_reach
+def _reach_job(*spec_jsons: str) -> list[tuple[bool, str]]:
+    from dgrasp.sim.reach import path_reaches
 
-    return path_reach(ExperimentSpec.model_validate_json(spec_json))
+    return path_reaches([ExperimentSpec.model_validate_json(s) for s in spec_jsons])
 
 
 def _trial_job(spec_json: str, trial: int) -> dict:
@@ -93,9 +101,10 @@ def _failed_row(point: GridPoint, trial: int, reason: Failure, detail: str) -> d
 
 def convergence_warnings(points: Sequence[GridPoint]) -> list[str]:
     """One line per distinct setting whose predictor can never converge (printed before any trial runs)."""
-    from dgrasp.predict.configure import convergence_warning
+    from dgrasp.predict.configure import convergence_key, convergence_warning
 
-    return list(dict.fromkeys(w for p in points if (w := convergence_warning(p.spec))))
+    distinct = {convergence_key(p.spec): p.spec for p in points}  # one check per setting the predictor tells apart
+    return list(dict.fromkeys(w for spec in distinct.values() if (w := convergence_warning(spec))))
 
 
 def run_batch(
@@ -234,13 +243,15 @@ def run(batch: Batch) -> EvalResult:
 
 @dataclass
 class _Tables:
-    """The records of a run and the CSVs written from them (at most every REFRESH_S while running)."""
+    """The records of a run and the CSVs written from them while it runs: at most every REFRESH_S, and never more
+    than REFRESH_SHARE of the time (a rewrite that took d seconds waits d / REFRESH_SHARE for the next), so the
+    cost of keeping the tables current does not grow with their size."""
 
     points: Sequence[GridPoint]
     out_dir: Path
     records: list[dict]
     new: list[dict] = field(default_factory=list)
-    _last: float = 0.0
+    _next: float = 0.0  # perf_counter time before which no rewrite starts
 
     def add(self, record: dict) -> None:
         self.records.append(record)
@@ -248,15 +259,16 @@ class _Tables:
         self.refresh()
 
     def refresh(self, force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame] | None:
-        now = time.perf_counter()
-        if not force and now - self._last < REFRESH_S:
+        start = time.perf_counter()
+        if not force and start < self._next:
             return None
-        self._last = now
         frame = trials_frame(self.records, self.points)
         summary = summary_frame(frame, self.points)
         atomic_write_csv(self.out_dir / "trials.csv", frame)
         atomic_write_csv(self.out_dir / "summary.csv", summary)
         atomic_write_csv(self.out_dir / "examples.csv", examples_frame(self.records, self.points))
+        end = time.perf_counter()
+        self._next = end + max(REFRESH_S, (end - start) / REFRESH_SHARE)
         return frame, summary
 
 

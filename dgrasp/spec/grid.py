@@ -5,14 +5,17 @@ to the value): `predictor.degree=[0,1];[1,1]` and `predictor.degree=[0,1],[1,1]`
 that vary together are paired: `path.direction,arm.pregrasp=-1,[0.7,0.3];1,[0.7,-0.3]` gives two points, one per
 ';', each with a value for every key. A grid over `path.type` switches the path model: the path keys the new type
 does not have are dropped, the rest kept. Two values that are equal (0.2 and 2e-1), or two points that resolve to
-the same setting, are an error.
+the same setting, are an error. A batch holds at most MAX_SETTINGS (10,000) settings, counted before any value is
+read, so a grid of a million points is refused at once.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -20,6 +23,7 @@ from dgrasp.spec import PATH_MODELS, ExperimentSpec, SpecError, apply_override, 
 from dgrasp.spec import check_optional_extras as _check_extras
 
 NOT_GRID_KEYS = {"evaluate.trials": "use --trials to set the trials per setting"}
+MAX_SETTINGS = 10_000  # settings in one batch (the product of the grid's axes); a larger grid is refused
 
 
 @dataclass(frozen=True)
@@ -29,7 +33,7 @@ class GridPoint:
     spec: ExperimentSpec
     values: dict = field(default_factory=dict)
 
-    @property
+    @functools.cached_property
     def config_hash(self) -> str:
         """The setting's identity: a hash of its resolved spec, evaluate.trials excluded."""
         return spec_hash(self.spec)
@@ -62,16 +66,39 @@ def parse_axis(option: str, seen: Sequence[str]) -> tuple[tuple[str, ...], list[
             raise SpecError(source, key, f"cannot be a grid key; {NOT_GRID_KEYS[key]}")
         if key in seen or keys.count(key) > 1:
             raise SpecError(source, key, "given twice")
-    texts = split_values(raw) if len(keys) == 1 else _split_at(raw, ";")
+    texts = axis_texts(option)
     if any(not t.strip() for t in texts):
         raise SpecError(source, keys[0], "an empty value; expected KEY=V1,V2,... e.g. path.speed=0.1,0.2")
-    points = [_point(text, keys, source) for text in texts]
-    for i, point in enumerate(points):
-        for j in range(i):
-            if all(_same(a, b) for a, b in zip(points[j], point, strict=True)):
-                same = "value" if len(keys) == 1 else "point"
-                raise SpecError(source, keys[0], f"{texts[j].strip()} and {texts[i].strip()} are the same {same}")
+    points, first = [], {}
+    for i, text in enumerate(texts):
+        point = _point(text, keys, source)
+        j = first.setdefault(tuple(_canonical(v) for v in point), i)
+        if j != i:
+            same = "value" if len(keys) == 1 else "point"
+            raise SpecError(source, keys[0], f"{texts[j].strip()} and {text.strip()} are the same {same}")
+        points.append(point)
     return keys, points
+
+
+def axis_texts(option: str) -> list[str]:
+    """The value texts of one `--grid` option, unparsed (one per value, or per ';' of paired keys)."""
+    head, _, raw = option.partition("=")
+    return split_values(raw) if "," not in head else _split_at(raw, ";")
+
+
+def check_grid_size(grid: Sequence[str]) -> int:
+    """The number of settings `grid` crosses into, counted before any value is read; raises SpecError naming
+    the grid when it exceeds MAX_SETTINGS."""
+    sizes = [len(axis_texts(option)) for option in grid]
+    total = math.prod(sizes)
+    if total > MAX_SETTINGS:
+        axes = " × ".join(f"{n:,}" for n in sizes)
+        raise SpecError(
+            "--grid",
+            grid[0].partition("=")[0].strip(),
+            f"{axes} = {total:,} settings; one batch holds at most {MAX_SETTINGS:,}: split the grid into batches",
+        )
+    return total
 
 
 def check_set_and_grid(sets: Sequence[str], grid: Sequence[str]) -> None:
@@ -135,8 +162,16 @@ def _split_at(raw: str, sep: str) -> list[str]:
     return parts
 
 
-def _same(a, b) -> bool:
-    return (type(a) is type(b) and a == b) or (_number(a) and _number(b) and float(a) == float(b))
+def _canonical(v):
+    """A hashable key under which equal grid values meet: numbers by value (0.2 and 2e-1), lists and mappings
+    item by item, a boolean never equal to a number."""
+    if _number(v):
+        return ("number", float(v))
+    if isinstance(v, list | tuple):
+        return ("list", tuple(_canonical(x) for x in v))
+    if isinstance(v, dict):
+        return ("map", tuple(sorted((str(k), _canonical(x)) for k, x in v.items())))
+    return (type(v).__name__, v)
 
 
 def _number(v) -> bool:
@@ -149,6 +184,7 @@ def _text(value) -> str:
 
 def grid_points(spec: ExperimentSpec, grid: Sequence[str]) -> list[GridPoint]:
     """The cross product of `--grid` options over `spec` (one point when there is no grid), each validated."""
+    check_grid_size(grid)
     axes: list[tuple[tuple[str, ...], list[tuple]]] = []
     for option in grid:
         axes.append(parse_axis(option, [k for keys, _ in axes for k in keys]))

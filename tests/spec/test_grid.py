@@ -1,4 +1,7 @@
-"""`--grid`: value lists (with list values), equal values and equal settings refused, path.type switches."""
+"""`--grid`: value lists (with list values), equal values and equal settings refused, path.type switches, and
+the ceiling on a batch's settings, counted before any value is read."""
+
+import time
 
 import pytest
 
@@ -30,7 +33,7 @@ def test_list_values(option):
     assert [p.values for p in points] == [{"predictor.degree": [0, 1]}, {"predictor.degree": [1, 1]}]
 
 
-@pytest.mark.parametrize("values", ["0.2,0.2", "0.2,2e-1", "1,1.0", "[0,1];[0,1]"])
+@pytest.mark.parametrize("values", ["0.2,0.2", "0.2,2e-1", "1,1.0", "[0,1];[0,1]", "[0,1];[0.0,1e0]"])
 def test_equal_values_are_refused(values):
     key = "predictor.degree" if "[" in values else "path.speed"
     with pytest.raises(SpecError, match="are the same value"):
@@ -39,7 +42,7 @@ def test_equal_values_are_refused(values):
 
 def test_points_that_resolve_to_the_same_setting_are_refused(monkeypatch):
     """The backstop behind the value check: two points whose resolved specs are equal (one row, trials run twice)."""
-    monkeypatch.setattr(grid, "_same", lambda a, b: False)
+    monkeypatch.setattr(grid, "_canonical", lambda v: object())  # no two values look equal
     with pytest.raises(SpecError, match=r"path\.speed=0\.2 and path\.speed=0\.2 are the same setting"):
         grid_points(SMOKE, ["path.speed=0.2,2e-1"])
 
@@ -96,3 +99,26 @@ def test_malformed_paired_keys(option, message):
 def test_a_paired_key_given_on_another_axis_is_refused():
     with pytest.raises(SpecError, match="given twice"):
         grid_points(SMOKE, ["path.speed=0.1,0.2", "path.direction,path.speed=1,0.1;-1,0.2"])
+
+
+def test_a_grid_past_the_ceiling_is_refused_at_once_naming_its_size():
+    values = ",".join(str(i) for i in range(1000))
+    start = time.perf_counter()
+    with pytest.raises(SpecError, match=r"1,000 × 1,000 = 1,000,000 settings; one batch holds at most 10,000"):
+        grid_points(SMOKE, [f"seed={values}", f"path.speed={','.join(f'0.{i:04d}' for i in range(1, 1001))}"])
+    assert time.perf_counter() - start < 0.5  # nothing was parsed or validated
+
+
+def test_the_ceiling_itself_is_a_batch():
+    assert grid.check_grid_size(["seed=" + ",".join(str(i) for i in range(grid.MAX_SETTINGS))]) == grid.MAX_SETTINGS
+    with pytest.raises(SpecError, match="10,001 settings"):
+        grid.check_grid_size(["seed=" + ",".join(str(i) for i in range(grid.MAX_SETTINGS + 1))])
+
+
+def test_equal_values_are_found_in_linear_time():
+    values = [f"{0.05 + i * 1e-5:.5f}" for i in range(5000)]
+    start = time.perf_counter()
+    _, points = grid.parse_axis("path.speed=" + ",".join(values), [])
+    assert len(points) == 5000 and time.perf_counter() - start < 2.0
+    with pytest.raises(SpecError, match=r"0\.05000 and 5e-2 are the same value"):
+        grid.parse_axis("path.speed=" + ",".join([*values, "5e-2"]), [])
