@@ -17,6 +17,7 @@ from dgrasp.failures import Failure
 from dgrasp.files import writable_parent
 from dgrasp.runs import preflight
 from dgrasp.runs.folders import default_out_dir, locked_run
+from dgrasp.runs.lock import check_free
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec
 from dgrasp.spec.grid import load_for_grid
 from dgrasp.tpose import cache as tables
@@ -43,6 +44,7 @@ def sweep_tpose(spec_path: Path, points: int, y_start: float, y_end: float, out,
     except ValueError as exc:
         raise InputError(f"{spec_path}: {exc}") from None
     out_dir = run_dir(out, s, "sweep-tpose")
+    check_free(out_dir)  # a held folder is refused before the pre-grasp's IK
     preflight.check_pregrasp([s], str(spec_path) if not sets else f"{spec_path} (with --set)")
     try:
         with locked_run(out_dir, sys.argv):

@@ -23,6 +23,7 @@ import numpy as np
 
 from dgrasp import registry
 
+MAX_CHANGES = 100_000  # a periodic profile lists at most this many changes
 RANDOM_HORIZON = 600.0  # s: the random profile draws its changes this far (the longest trial sim.max_sim_s allows)
 
 
@@ -151,8 +152,13 @@ class StopAndGo(Profile):
         n = np.floor(t / self.period)
         return self.speed0 * (n * self.run_s + np.minimum(t - n * self.period, self.run_s))
 
+    @property
+    def first_change(self) -> float:
+        return self.run_s
+
     def changes(self, until: float) -> np.ndarray:
-        n = np.arange(0, int(until // self.period) + 2)
+        """As Profile.changes, at most MAX_CHANGES of them (the first)."""
+        n = np.arange(0, min(int(until // self.period) + 2, MAX_CHANGES // 2 + 1))
         found = np.sort(np.concatenate([n * self.period + self.run_s, (n + 1) * self.period]))
         return found[found <= until]
 

@@ -13,6 +13,8 @@ from dgrasp.planning.trapezoid import Trapezoid
 from dgrasp.sim import console_to_log
 from dgrasp.sim.robots import RobotModel
 
+SERIES_STEPS = 4096  # physics steps of a motion sampled at once: a longer one is sampled in chunks of this many
+
 
 class Client(BulletClient):
     """A BulletClient that binds each PyBullet function to its client once: BulletClient builds a new
@@ -239,7 +241,7 @@ class Arm:
         series = self._series
         if series is None or self._step >= len(series[0]) or series[0][self._step] != t:
             ts, end = [t], self.motion_start + self.motion.duration
-            while self.dt is not None and ts[-1] < end:
+            while self.dt is not None and ts[-1] < end and len(ts) < SERIES_STEPS:  # a longer motion: in chunks
                 ts.append(ts[-1] + self.dt)
             q, qd = self.motion.sample_series([x - self.motion_start for x in ts])
             series, self._step = (ts, q.tolist(), qd.tolist()), 0

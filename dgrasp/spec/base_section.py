@@ -11,12 +11,13 @@ import math
 import numpy as np
 from pydantic import Field, model_validator
 
-from dgrasp.spec.path_section import PLATE_MARGIN, ROBOT_BASE_XY, TURNTABLE_MARGIN
+from dgrasp.spec.path_section import MAX_RUNUP_S, PLATE_MARGIN, ROBOT_BASE_XY, TURNTABLE_MARGIN
 from dgrasp.spec.types import Num, Pair, Pos, Section
 
 # The base's footprint radius (m): the Fetch's round base (0.56 m across); for the Panda a 0.3 m platform.
 BASE_RADIUS = {"panda": 0.15, "fetch": 0.28}
 CHECK_DT = 0.02  # s: the base's path is checked at this spacing
+MAX_BASE_SPEED = 2.0  # m/s: a mobile base's top speed (the Fetch's is 1 m/s)
 
 
 class BaseSpec(Section):
@@ -41,7 +42,15 @@ class BaseSpec(Section):
 
     @model_validator(mode="after")
     def _valid(self) -> BaseSpec:
-        ramp = math.pi * math.hypot(*self.velocity) / (2 * self.acceleration)
+        speed = math.hypot(*self.velocity)
+        if speed > MAX_BASE_SPEED:
+            raise ValueError(f"base.velocity: {speed:g} m/s; a base drives at most {MAX_BASE_SPEED:g} m/s")
+        ramp = math.pi * speed / (2 * self.acceleration)
+        if ramp > MAX_RUNUP_S:
+            raise ValueError(
+                f"base.acceleration: reaching {speed:g} m/s at {self.acceleration:g} m/s² takes {ramp:.3g} s; a run-up "
+                f"is at most {MAX_RUNUP_S:g} s (raise base.acceleration)"
+            )
         if self.stop_at is not None and self.stop_at < ramp:
             raise ValueError(
                 f"base.stop_at: braking from {math.hypot(*self.velocity):g} m/s takes {ramp:.3f} s "

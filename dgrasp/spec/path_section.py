@@ -9,12 +9,15 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from dgrasp.spec.profile_section import ConstantProfile, ProfileSpec
-from dgrasp.spec.types import NonNeg, Num, Pair, Pos, Section
+from dgrasp.spec.types import NonNeg, Num, Pair, Section
 
 # Where each robot's base stands in the table frame (x, y) (m): the one list, read by dgrasp/sim/robots.py too.
 ROBOT_BASE_XY = {"panda": (0.2, 0.0), "fetch": (0.17, 0.0)}
 
 NumOrRange = Num | tuple[Num, Num]
+MIN_SPEED = 1e-4  # m/s: the slowest carrier (0.1 mm/s)
+MAX_RUNUP_S = 10.0  # s: the longest run-up before the first observation (a carrier's ramp, a base's start)
+RunUp = Annotated[NonNeg, Field(le=MAX_RUNUP_S)]
 PLATE_MARGIN = 0.05  # a carrier plate's or pad's half-size beyond the object's half-size (m)
 TURNTABLE_MARGIN = 0.08  # turntable radius beyond the circle radius (m)
 
@@ -44,10 +47,8 @@ class PoseSpec(Section):
 
 
 class _PathBase(Section):
-    speed: Pos = Field(0.1, description="Speed along the path (m/s).")
-    ramp: NonNeg = Field(
-        0.0, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
-    )
+    speed: Annotated[Num, Field(ge=MIN_SPEED)] = Field(0.1, description="Speed along the path (m/s).")
+    ramp: RunUp = Field(0.0, description="Time to ramp the carrier from rest to `speed` before observation starts (s).")
     profile: ProfileSpec = Field(
         ConstantProfile(),
         description="How the speed changes after the first observation: `type` and its keys (path.profile.*).",
@@ -56,7 +57,7 @@ class _PathBase(Section):
 
 class LinearPathSpec(_PathBase):
     type: Literal["linear"] = "linear"
-    ramp: NonNeg = Field(
+    ramp: RunUp = Field(
         0.25, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
     )
     x: Num = Field(0.6, description="Belt centre line, x in the table frame (m).")
@@ -104,9 +105,7 @@ class SinusoidalPathSpec(LinearPathSpec):
     type: Literal["sinusoidal"] = "sinusoidal"  # type: ignore[assignment]
     amplitude: Annotated[Num, Field(gt=0, le=0.3)] = Field(0.08, description="Lateral amplitude in x (m).")
     frequency: Annotated[Num, Field(gt=0, le=5)] = Field(0.25, description="Lateral oscillation (Hz).")
-    ramp: NonNeg = Field(
-        0.5, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
-    )
+    ramp: RunUp = Field(0.5, description="Time to ramp the carrier from rest to `speed` before observation starts (s).")
 
 
 class CircularPathSpec(_PathBase):
@@ -115,9 +114,7 @@ class CircularPathSpec(_PathBase):
     radius: Annotated[Num, Field(gt=0.02, le=0.5)] = Field(0.15, description="Circle radius (m).")
     start_angle: Num = Field(90.0, description="Start angle, from +x towards +y (degrees).")
     direction: Literal[1, -1] = Field(1, description="+1 counter-clockwise seen from above, -1 clockwise.")
-    ramp: NonNeg = Field(
-        0.5, description="Time to ramp the carrier from rest to `speed` before observation starts (s)."
-    )
+    ramp: RunUp = Field(0.5, description="Time to ramp the carrier from rest to `speed` before observation starts (s).")
 
 
 class StaticPathSpec(Section):
@@ -131,7 +128,7 @@ class StaticPathSpec(Section):
         description="Half-width of the square around `position` in which each trial places the object, drawn "
         "uniformly (m); 0: always at `position`.",
     )
-    ramp: NonNeg = Field(0.5, description="Time the object rests on its pad before observation starts (s).")
+    ramp: RunUp = Field(0.5, description="Time the object rests on its pad before observation starts (s).")
 
     @property
     def speed(self) -> float:

@@ -52,7 +52,9 @@ class StepProfile(Section):
 
 class RampProfile(StepProfile):
     type: Literal["ramp"] = "ramp"  # type: ignore[assignment]
-    duration: NonNeg = Field(1.0, description="Time over which the speed moves linearly to `to` (s).")
+    duration: Annotated[NonNeg, Field(le=600)] = Field(
+        1.0, description="Time over which the speed moves linearly to `to` (s)."
+    )
 
 
 class StopAndGoProfile(Section):
@@ -120,6 +122,24 @@ class ModulatedProfile(Section):
 
     def first_change_bound(self, speed: float) -> float | None:
         return 0.0
+
+
+SHORTEST = {"stop_and_go": (("run_s", 1), ("stop_s", 1)), "modulated": (("period", 2),)}  # in physics steps
+
+
+def unresolved_profile(profile, rate_hz: float) -> str | None:
+    """Why a profile's times are too short for the physics to resolve ('path.profile.KEY: ...'): a stop_and_go run
+    or stop shorter than one physics step (1/rate_hz s), a modulation period shorter than two; None if none is."""
+    step = 1.0 / rate_hz
+    for key, steps in SHORTEST.get(profile.type, ()):
+        value = getattr(profile, key)
+        if value < steps * step:
+            what = "two physics steps" if steps == 2 else "a physics step"
+            return (
+                f"path.profile.{key}: {value:g} s is shorter than {what} ({steps * step:g} s at sim.rate_hz = "
+                f"{rate_hz:g} Hz)"
+            )
+    return None
 
 
 def _positive_speed(key: str, value: float, what: str = "a speed") -> None:

@@ -16,10 +16,12 @@ from dgrasp import registry
 from dgrasp.spec.base_section import BaseSpec, base_problem
 from dgrasp.spec.object_section import ObjectSpec
 from dgrasp.spec.path_section import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
+from dgrasp.spec.profile_section import unresolved_profile
 from dgrasp.spec.types import Int, Num, Pair, Section
 
 Degree = Annotated[Int, Field(ge=0, le=4)]
 PROFILE_CHANGE_KEYS = {"step": "at", "ramp": "at", "stop_and_go": "run_s", "segments": "length", "random": "rate"}
+MAX_TABLE_M = 5.0  # m: the table's extent from the robot's side of it, either way
 IK_CALL_S = 0.0005  # s per IK solve: the median of a solve on the reference machine (0.35–0.45 ms), rounded up
 
 
@@ -44,6 +46,8 @@ class SceneSpec(Section):
             lo, hi = getattr(self, name)
             if not lo < hi:
                 raise ValueError(f"{name} must be [low, high] with low < high, got [{lo}, {hi}]")
+            if max(abs(lo), abs(hi)) > MAX_TABLE_M:
+                raise ValueError(f"scene.{name}: [{lo:g}, {hi:g}] m; the table lies within ±{MAX_TABLE_M:g} m")
         return self
 
 
@@ -56,10 +60,10 @@ class ArmSpec(Section):
     ik_tol: Annotated[Num, Field(gt=0, le=0.01)] = Field(
         1e-4, description="IK answers whose forward-kinematics error exceeds this are unreachable (m)."
     )
-    velocity_scale: Annotated[Num, Field(gt=0, le=1)] = Field(
+    velocity_scale: Annotated[Num, Field(ge=0.01, le=1)] = Field(
         1.0, description="Fraction of the robot's joint velocity limits used by trajectories."
     )
-    acceleration_scale: Annotated[Num, Field(gt=0, le=1)] = Field(
+    acceleration_scale: Annotated[Num, Field(ge=0.01, le=1)] = Field(
         1.0, description="Fraction of the robot's joint acceleration limits used by trajectories."
     )
     torso_height: Annotated[Num, Field(ge=0, le=0.38615)] = Field(
@@ -248,7 +252,7 @@ class TrackSpec(Section):
         3.0,
         description="After the grasp, the hand brakes to rest at this rate, or the robot's reference if lower (m/s²).",
     )
-    meet_step: Annotated[Num, Field(gt=0, le=1)] = Field(
+    meet_step: Annotated[Num, Field(ge=0.01, le=1)] = Field(
         0.05, description="Spacing of the candidate meeting times tried when planning the approach (s)."
     )
     meet_horizon: Annotated[Num, Field(gt=0, le=10)] | None = Field(
@@ -310,7 +314,7 @@ class ControllerSpec(Section):
 
 class GripperSpec(Section):
     max_opening: Annotated[Num, Field(gt=0, le=0.2)] = Field(0.08, description="Finger opening when open (m).")
-    velocity: Annotated[Num, Field(gt=0, le=1)] = Field(
+    velocity: Annotated[Num, Field(ge=0.005, le=1)] = Field(
         0.1, description="Closing speed of the opening (m/s); t_gripper = (max_opening − size)/velocity."
     )
     force: Annotated[Num, Field(gt=0, le=200)] = Field(30.0, description="Force per finger (N).")
@@ -370,7 +374,7 @@ class ExperimentSpec(Section):
         if not (limits["x"][0] <= px <= limits["x"][1] and limits["y"][0] <= py <= limits["y"][1]):
             raise ValueError("arm.pregrasp: must lie over the table")
         self._change_in_budget()
-        problem = base_problem(self)
+        problem = unresolved_profile(self.path.profile, self.sim.rate_hz) or base_problem(self)
         if problem is not None:
             raise ValueError(problem)
         turned = getattr(self.path, "turned", False)

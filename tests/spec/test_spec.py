@@ -37,7 +37,7 @@ def test_defaults_are_the_papers_phase_one_setup():
         ("colour: red", "colour", "unknown key"),
         ("path: {speedd: 0.1}", "path.speedd", "unknown key"),
         ("path: {type: linaer}", "path.type", "unknown path type 'linaer'"),
-        ("path: {speed: -0.1}", "path.speed", "greater than 0"),
+        ("path: {speed: -0.1}", "path.speed", "greater than or equal to 0.0001"),
         ("path: {speed: .nan}", "path.speed", "finite"),
         ("predictor: {lam: 1.5}", "predictor.lam", "less than or equal to 1"),
         ("path: {speed: fast}", "path.speed", "valid number"),
