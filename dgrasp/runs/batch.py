@@ -76,7 +76,8 @@ def check_feasible(points: Sequence[GridPoint], workers: int | None = None, sour
         for (reachable, detail), point in zip(result.value, chunk, strict=True):
             if not reachable:
                 where = point.label() if point.values else ""
-                raise SpecError(source if not where else f"--grid {where}", "path", detail)
+                key, _, why = detail.partition(": ") if detail.startswith("arm.pregrasp: ") else ("path", "", detail)
+                raise SpecError(source if not where else f"--grid {where}", key, why)
 
 
 def _reach_job(*spec_jsons: str) -> list[tuple[bool, str]]:

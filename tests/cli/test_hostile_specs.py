@@ -88,5 +88,5 @@ def test_an_unreachable_pregrasp_is_refused_before_anything_runs(tmp_path, comma
     spec.write_text("name: far\narm:\n  pregrasp: [0.93, 0.74]\n  hover: 0.58\n")
     out = [] if command == "validate" else ["--out", str(tmp_path / "out")]
     extra = ["--dry-run"] if command == "evaluate" else []
-    assert_refused(run(command, str(spec), *out, *extra, cwd=tmp_path), "far.yaml", "arm.pregrasp", "out of the panda")
+    assert_refused(run(command, str(spec), *out, *extra, cwd=tmp_path), "far.yaml: arm.pregrasp: ", "out of the panda")
     assert not (tmp_path / "out").exists()
