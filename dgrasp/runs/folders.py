@@ -148,7 +148,9 @@ def settle(path: Path, status: str, exc: BaseException | None = None) -> bool:
     if info.get("status") != "running" or info.get("pid") != os.getpid():
         return False
     info.update(status=status, end=_now())
-    if exc is not None:
+    if exc is not None and is_storage_error(exc):  # the disk, not dgrasp: no traceback (and room for the rest)
+        info.update(error=f"storage: {exc.filename or path}: {exc.strerror}")
+    elif exc is not None:
         info.update(error=one_line(exc), traceback="".join(traceback.format_exception(exc)))
     try:
         write_run_json(info_path, info)
