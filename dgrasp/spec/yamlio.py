@@ -1,7 +1,9 @@
 """YAML as dgrasp reads it: the YAML 1.2 core schema (1e3 is a float, `no` a string, 0o10 an octal 8), no duplicate
 keys, and no YAML 1.1 reading that would change a value silently: an integer with a leading zero (YAML 1.1's octal,
 010 = 8; YAML 1.2's decimal, 010 = 10) is refused with its key; `1_000`, `1:30` and `2001-12-14` are strings (the
-schema then refuses them where it wants a number); `yes`/`on` are strings; `<<` and `=` are plain keys."""
+schema then refuses them where it wants a number); `yes`/`on` are strings; `<<` and `=` are plain keys.
+An explicit tag (`!!int 0b11`, `!!float 1:30`, `!local x`, `!!set`, the non-specific `!`) is refused with its key: a
+spec has no use for one, and PyYAML would resolve it by YAML 1.1 rules."""
 
 from __future__ import annotations
 
@@ -34,6 +36,33 @@ class LeadingZero(str):
     """An integer written with a leading zero, kept as its text until the walk after parsing names its key."""
 
 
+EXPLICIT_TAG = "tag:dgrasp,2024:explicit-tag"  # any node written with a tag (`!!int 1`, `!x {}`), refused by key
+
+
+class ExplicitTag(str):
+    """A node written with an explicit tag, kept as the tag's text until the walk after parsing names its key."""
+
+
+def _compose_untagged(compose):
+    """`compose` (a Composer method) with any explicit tag on the node replaced by EXPLICIT_TAG, its text kept."""
+
+    def wrapped(self: _StrictLoader, anchor: str | None):
+        tag = self.peek_event().tag
+        node = compose(self, anchor)
+        if tag is not None:
+            node = yaml.ScalarNode(EXPLICIT_TAG, tag, node.start_mark, node.end_mark)
+            if anchor is not None:
+                self.anchors[anchor] = node
+        return node
+
+    return wrapped
+
+
+for _kind in ("scalar", "sequence", "mapping"):
+    _name = f"compose_{_kind}_node"
+    setattr(_StrictLoader, _name, _compose_untagged(getattr(yaml.composer.Composer, _name)))
+
+
 _StrictLoader.yaml_implicit_resolvers = {}
 _StrictLoader.add_implicit_resolver(LEADING_ZERO_TAG, re.compile(LEADING_ZERO), list("-+0"))  # before float's
 for _tag, (_rx, _first) in CORE_SCALARS.items():
@@ -50,6 +79,7 @@ def _construct_int(loader: _StrictLoader, node: yaml.ScalarNode) -> int:
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 _StrictLoader.add_constructor(LEADING_ZERO_TAG, lambda loader, node: LeadingZero(loader.construct_scalar(node)))
 _StrictLoader.add_constructor("tag:yaml.org,2002:timestamp", yaml.SafeLoader.construct_yaml_str)
+_StrictLoader.add_constructor(EXPLICIT_TAG, lambda loader, node: ExplicitTag(node.value))
 
 
 class _Dumper(yaml.SafeDumper):
@@ -109,7 +139,12 @@ def parse_yaml(text: str, source: str, key: str = "") -> Any:
 
 
 def _no_leading_zero(node: Any, source: str, key: str, seen: set[int], item: str = "") -> None:
-    """SpecError at the first LeadingZero under `node` (dotted key `key`); aliased nodes are walked once."""
+    """SpecError at the first LeadingZero or ExplicitTag under `node` (dotted key `key`); aliased nodes are walked
+    once."""
+    if isinstance(node, ExplicitTag):
+        tag = "!!" + node.removeprefix("tag:yaml.org,2002:") if node.startswith("tag:yaml.org,2002:") else node
+        shown = tag if len(tag) <= 40 else tag[:37] + "..."
+        raise SpecError(source, key, f"{item}explicit YAML tag {shown}: a spec takes no tags (write the plain value)")
     if isinstance(node, LeadingZero):
         sign, digits = ("-" if node.startswith("-") else ""), node.lstrip("+-")
         octal = set(digits) <= set("01234567") and int(digits, 8) != int(digits)
@@ -128,7 +163,7 @@ def _no_leading_zero(node: Any, source: str, key: str, seen: set[int], item: str
     seen.add(id(node))
     if isinstance(node, dict):
         for k, v in node.items():
-            if isinstance(k, LeadingZero):
+            if isinstance(k, LeadingZero | ExplicitTag):
                 _no_leading_zero(k, source, key, seen)
             _no_leading_zero(v, source, f"{key}.{k}" if key else str(k), seen)
     else:  # a scalar item is named as pydantic names it ("item 1: "), a mapping item by its index (key[1].sub)

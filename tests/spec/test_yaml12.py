@@ -82,3 +82,45 @@ def test_studies_yaml_is_read_as_yaml_1_2(tmp_path):
     with pytest.raises(InputError, match=r"studies\.yaml: studies\[0\]\.trials: 025: an integer with a leading zero"):
         read_studies(path)
     assert math.isinf(parse_yaml("a: -.Inf", "x")["a"])
+
+
+TAGGED = ["!!int 0b11", '!!int "1:30"', '!!int ""', "!!float 1:30", "!!float 1_0.5", "!!int 1_000", "!local 3", "! 3"]
+
+
+@pytest.mark.parametrize("value", [*TAGGED, "!!set {a, b}", "!!map {a: 1}", "&x !!str a"])
+def test_an_explicit_tag_is_refused_with_its_key(write_spec, value):
+    with pytest.raises(SpecError) as err:
+        load_spec(write_spec(f"name: tags\npath:\n  center: [0.6, {value}]\n"))
+    assert err.value.key == "path.center" and err.value.message.startswith("item 1: explicit YAML tag ")
+
+
+@pytest.mark.parametrize("value", TAGGED)
+def test_an_explicit_tag_through_the_command_line_is_one_line(tmp_path, value):
+    from typer.testing import CliRunner
+
+    from dgrasp.cli.app import app
+    from tests.conftest import EXPERIMENTS
+
+    spec = tmp_path / "tagged.yaml"
+    spec.write_text(f"name: tagged\nseed: {value}\n")
+    smoke = str(EXPERIMENTS / "smoke.yaml")
+    out = ["--out", str(tmp_path / "out")]
+    for args, source in [
+        (["validate", str(spec)], "tagged.yaml: seed: "),
+        (["validate", smoke, "--set", f"seed={value}"], f"--set seed={value}: seed: "),
+        (["evaluate", smoke, "--dry-run", *out, "--grid", f"seed={value},1"], "seed: explicit YAML tag"),
+    ]:
+        result = CliRunner().invoke(app, args)
+        lines = result.stderr.strip().splitlines()
+        assert result.exit_code == 2 and len(lines) == 1, result.output
+        assert source in lines[0] and "explicit YAML tag" in lines[0] and "Traceback" not in result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tagged.yaml"]
+
+
+def test_an_explicit_tag_in_studies_yaml_is_one_line(tmp_path):
+    from dgrasp.reproduce import read_studies
+
+    path = tmp_path / "studies.yaml"
+    path.write_text('sweeps: []\nstudies:\n  - {spec: linear.yaml, out: a, trials: !!int "", tier: paper}\n')
+    with pytest.raises(InputError, match=r"studies\.yaml: studies\[0\]\.trials: explicit YAML tag !!int"):
+        read_studies(path)
