@@ -34,6 +34,18 @@ def mesh_urdf(name: str) -> Path | None:
     return inside if inside.is_file() else None
 
 
+def random_urdf(index: int) -> Path | None:
+    """pybullet_data's random_urdfs/NNN/NNN.urdf for `index` (found without importing it); None when absent."""
+    try:
+        found = importlib.util.find_spec("pybullet_data")
+    except ImportError:  # a test run that blocks the simulator's packages
+        return None
+    if found is None or found.origin is None:
+        return None
+    path = Path(found.origin).parent / "random_urdfs" / f"{index:03d}" / f"{index:03d}.urdf"
+    return path if path.is_file() else None
+
+
 class ObjectSpec(Section):
     shape: Literal["cube", "cuboid", "cylinder", "mesh", "random_urdf"] = Field(
         "cube",
@@ -71,6 +83,13 @@ class ObjectSpec(Section):
                 check_urdf(found)
             except UrdfError as exc:
                 raise ValueError(f"object.urdf: {found}: {exc}") from None
+        if self.index is not None:  # pybullet_data's own meshes are checked too: random_urdf 168's vertices are NaN
+            found = random_urdf(self.index)
+            try:
+                if found is not None:  # without pybullet_data, the simulator says so
+                    check_urdf(found)
+            except UrdfError as exc:
+                raise ValueError(f"object.index: random_urdf {self.index}: {found}: {exc}") from None
         return self
 
     @property

@@ -3,9 +3,11 @@
 dgrasp reads the first link's collision meshes itself (dgrasp.sim.objects.urdf_vertices: Wavefront OBJ files, their
 names relative to the URDF's folder) and PyBullet's loadURDF loads the whole file, visual meshes too, where a
 missing mesh fails the load. So a URDF passes when its root is <robot> with at least one <link>, the first link has
-a collision <mesh> in an OBJ file with vertices, every <origin> and mesh `scale` are three numbers, and every mesh
-file it names exists: as dgrasp reads it for the collision meshes of the first link, as PyBullet looks it up
-(`package://` dropped; the URDF's folder and the folders above it) for the rest.
+a collision <mesh> in an OBJ file with vertices, every <origin> and mesh `scale` are three numbers, every <mass> and
+<inertia> value is finite (masses and inertia diagonals not negative, the first link's mass positive), and every
+mesh file it names exists and is at most MAX_MESH_BYTES: as dgrasp reads it for the collision meshes of the first
+link (each of their `v x y z` lines three finite numbers within ±MAX_VERTEX, in the mesh's units), as PyBullet looks
+it up (`package://` dropped; the URDF's folder and the folders above it) for the rest.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 MAX_URDF_BYTES = 4 * 1024 * 1024  # an object's URDF is a few kB
+MAX_MESH_BYTES = 8 * 1024 * 1024  # pybullet_data's largest object mesh, duck.obj, is 233 kB; a random_urdf's < 100 kB
+MAX_VERTEX = 1e6  # |vertex coordinate| in a mesh's units: beyond it, the object's extent overflows when squared
 PARENT_LEVELS = 4  # PyBullet also looks for a mesh this many folders above the URDF's
 
 
@@ -53,6 +57,16 @@ def _problem(path: str, size: int, mtime_ns: int) -> str:
         for attr in ("xyz", "rpy"):
             if not _numbers(element.get(attr, "0 0 0")):
                 return f"an <origin> {attr}={element.get(attr)!r} is not three numbers"
+    for i, link in enumerate(links):  # the first link is the object's body: a zero mass would make PyBullet fix it
+        for element in link.iter("mass"):
+            problem = _value(element.get("value"), positive=i == 0, diagonal=True)
+            if problem:
+                return f"<mass> value={element.get('value')!r} {problem}"
+        for element in link.iter("inertia"):
+            for attr in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
+                problem = _value(element.get(attr, "0"), positive=False, diagonal=attr in ("ixx", "iyy", "izz"))
+                if problem:
+                    return f"<inertia> {attr}={element.get(attr)!r} {problem}"
     collision_meshes = []
     for collision in links[0].findall("collision"):
         mesh = collision.find("geometry/mesh")
@@ -71,10 +85,35 @@ def _problem(path: str, size: int, mtime_ns: int) -> str:
             found = folder / name  # as dgrasp.sim.objects.urdf_vertices reads it
             if not found.is_file():
                 return f"mesh file {name} not found (collision meshes are read relative to the URDF's folder {folder})"
-            if not _has_vertices(found):
-                return f"mesh file {name} is not a Wavefront OBJ with vertices (`v x y z` lines)"
-        elif _pybullet_mesh(folder, name) is None:
-            return f"mesh file {name} not found (looked for relative to {folder} and the folders above it)"
+        else:
+            found = _pybullet_mesh(folder, name)
+            if found is None:
+                return f"mesh file {name} not found (looked for relative to {folder} and the folders above it)"
+        try:
+            size = found.stat().st_size
+        except OSError as exc:
+            return f"mesh file {name} cannot be read ({type(exc).__name__})"
+        if size > MAX_MESH_BYTES:
+            return f"mesh file {name} is {size} bytes; a mesh is at most {MAX_MESH_BYTES} bytes"
+        if mesh in collision_meshes:
+            problem = _vertices_problem(found)
+            if problem:
+                return f"mesh file {name}: {problem}"
+    return ""
+
+
+def _value(text: str | None, positive: bool, diagonal: bool = False) -> str:
+    """Why `text` is not a finite number (`positive`: above 0; `diagonal`: not negative), or "" if it is."""
+    try:
+        value = float(text or "")
+    except ValueError:
+        return "is not a number"
+    if not math.isfinite(value):
+        return "is not finite"
+    if positive and value <= 0:
+        return "is not positive"
+    if diagonal and value < 0:
+        return "is negative"
     return ""
 
 
@@ -98,10 +137,25 @@ def _pybullet_mesh(folder: Path, name: str) -> Path | None:
     return None
 
 
-def _has_vertices(path: Path) -> bool:
-    """Whether the file has a `v x y z` line (read line by line: it stops at the first)."""
+def _vertices_problem(path: Path) -> str:
+    """Why the OBJ file (at most MAX_MESH_BYTES) does not give vertices as dgrasp.sim.objects.obj_vertices reads
+    them (its text's lines; `v` lines, the first three numbers of each): unreadable, none, or one not three finite
+    numbers within ±MAX_VERTEX; "" if it does."""
     try:
-        with path.open("rb") as f:
-            return any(line.startswith(b"v ") for line in f)
-    except OSError:
-        return False
+        text = path.read_text()  # as obj_vertices reads it, so both see the same lines
+    except (OSError, UnicodeDecodeError) as exc:
+        return f"cannot be read as text ({type(exc).__name__})"
+    count = 0
+    for number, line in enumerate(text.splitlines(), 1):
+        if not line.startswith("v "):
+            continue
+        count += 1
+        fields = line.split()[1:4]
+        try:
+            values = [float(v) for v in fields]
+        except ValueError:
+            values = []
+        if len(values) != 3 or not all(math.isfinite(v) and abs(v) <= MAX_VERTEX for v in values):
+            shown = line if len(line) <= 60 else line[:57] + "..."
+            return f"line {number} {shown!r} is not a vertex of three finite numbers within ±{MAX_VERTEX:,.0f}"
+    return "" if count else "not a Wavefront OBJ with vertices (`v x y z` lines)"
