@@ -57,16 +57,9 @@ def _problem(path: str, size: int, mtime_ns: int) -> str:
         for attr in ("xyz", "rpy"):
             if not _numbers(element.get(attr, "0 0 0")):
                 return f"an <origin> {attr}={element.get(attr)!r} is not three numbers"
-    for i, link in enumerate(links):  # the first link is the object's body: a zero mass would make PyBullet fix it
-        for element in link.iter("mass"):
-            problem = _value(element.get("value"), positive=i == 0, diagonal=True)
-            if problem:
-                return f"<mass> value={element.get('value')!r} {problem}"
-        for element in link.iter("inertia"):
-            for attr in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
-                problem = _value(element.get(attr, "0"), positive=False, diagonal=attr in ("ixx", "iyy", "izz"))
-                if problem:
-                    return f"<inertia> {attr}={element.get(attr)!r} {problem}"
+    problem = _inertial_problem(links)
+    if problem:
+        return problem
     collision_meshes = []
     for collision in links[0].findall("collision"):
         mesh = collision.find("geometry/mesh")
@@ -99,6 +92,22 @@ def _problem(path: str, size: int, mtime_ns: int) -> str:
             problem = _vertices_problem(found)
             if problem:
                 return f"mesh file {name}: {problem}"
+    return ""
+
+
+def _inertial_problem(links: list[ET.Element]) -> str:
+    """The first <mass> or <inertia> value of the links that is not finite, or negative (a diagonal), or not
+    positive (the first link's mass: it is the object's body, and a zero mass would make PyBullet fix it)."""
+    for i, link in enumerate(links):
+        for element in link.iter("mass"):
+            problem = _value(element.get("value"), positive=i == 0, diagonal=True)
+            if problem:
+                return f"<mass> value={element.get('value')!r} {problem}"
+        for element in link.iter("inertia"):
+            for attr in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"):
+                problem = _value(element.get(attr, "0"), positive=False, diagonal=attr in ("ixx", "iyy", "izz"))
+                if problem:
+                    return f"<inertia> {attr}={element.get(attr)!r} {problem}"
     return ""
 
 
