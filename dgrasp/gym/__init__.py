@@ -14,6 +14,6 @@ from dgrasp.gym.dynamic_grasp import DynamicGraspEnv, resolve_spec
 ENV_ID = "dgrasp/DynamicGrasp-v0"
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="dgrasp.gym.dynamic_grasp:DynamicGraspEnv", nondeterministic=False)
+    gymnasium.register(id=ENV_ID, entry_point="dgrasp.gym.dynamic_grasp:make_env", nondeterministic=False)
 
 __all__ = ["ENV_ID", "DynamicGraspEnv", "resolve_spec"]

@@ -11,6 +11,7 @@ drives it and the actions are ignored: its episodes are the evaluation's trials,
 from __future__ import annotations
 
 import math
+import numbers
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -52,16 +53,19 @@ def resolve_spec(spec, overrides) -> ExperimentSpec:
     mapping of dotted keys to values) applied and validated; ValueError naming `overrides` (or a SpecError naming
     the key) otherwise."""
     assignments = override_assignments(overrides)
-    if isinstance(spec, ExperimentSpec):
-        return with_overrides(spec, assignments, "overrides") if assignments else spec
-    if spec is None:
-        return with_overrides(ExperimentSpec(), assignments, "overrides")
-    if isinstance(spec, str | Path):
-        try:
-            return load_spec(spec, assignments)
-        except SpecError as exc:  # load_spec names its overrides --set; here they came from `overrides`
-            raise SpecError(exc.source.replace("(with --set)", "(with overrides)"), exc.key, exc.message) from None
-    raise ValueError(f"spec: expected a spec file path or an ExperimentSpec, got {type(spec).__name__}")
+    if not isinstance(spec, ExperimentSpec | str | Path | None):
+        raise ValueError(f"spec: expected a spec file path or an ExperimentSpec, got {type(spec).__name__}")
+    try:
+        if isinstance(spec, ExperimentSpec):
+            return with_overrides(spec, assignments, "overrides") if assignments else spec
+        if spec is None:
+            return with_overrides(ExperimentSpec(), assignments, "overrides")
+        return load_spec(spec, assignments)
+    except SpecError as exc:  # the spec package names its assignments --set; here they came from `overrides`
+        source = (
+            "overrides" if exc.source.startswith("--set ") else exc.source.replace("(with --set)", "(with overrides)")
+        )
+        raise SpecError(source, exc.key, exc.message) from None
 
 
 def override_assignments(overrides) -> list[str]:
@@ -77,8 +81,12 @@ def override_assignments(overrides) -> list[str]:
         )
     assignments = []
     for key, value in overrides.items():
-        if not isinstance(key, str) or not key.strip() or "=" in key:
+        if not isinstance(key, str) or "=" in key or any(not part.strip() for part in key.split(".")):
             raise ValueError(f"overrides: key {_short(key)} is not a dotted spec key such as 'path.speed'")
+        if isinstance(value, Mapping):
+            raise ValueError(
+                f"overrides: {key}: a value is a scalar or a list, not a mapping (write {{'{key}.<key>': value}})"
+            )
         assignments.append(f"{key.strip()}={_yaml_value(key, value)}")
     return assignments
 
@@ -100,10 +108,24 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
+RENDER_MODES = ["rgb_array"]
+MAX_SHAPING = 100.0  # at 100, a second 10 cm from the object costs 100 times the success reward (+1)
+
+
+def _integer(value) -> bool:
+    """Whether `value` is an int (numpy's too), not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
+
+
+def _real(value) -> bool:
+    """Whether `value` is a finite real number (numpy's too), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_) and math.isfinite(value)
+
+
 class DynamicGraspEnv(gymnasium.Env):
     """Grasp an object moving on its carrier; see docs/gym.md for the spaces, the reward and the seeds."""
 
-    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata: ClassVar[dict] = {"render_modes": RENDER_MODES, "render_fps": 30}
 
     def __init__(
         self,
@@ -125,16 +147,17 @@ class DynamicGraspEnv(gymnasium.Env):
             if controller != self.experiment.controller.type:
                 self.experiment = with_overrides(self.experiment, [f"controller.type={controller}"], "controller")
         self.control_hz = _checked_rate(control_hz, self.experiment.sim.rate_hz)
-        if int(n_observations) != n_observations or not 1 <= n_observations <= 1000:
-            raise ValueError(f"n_observations: expected an integer from 1 to 1000, got {n_observations!r}")
-        if not (math.isfinite(shaping) and shaping >= 0):
-            raise ValueError(f"shaping: expected a finite number ≥ 0, got {shaping!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        if not _integer(n_observations) or not 1 <= n_observations <= 1000:
+            raise ValueError(f"n_observations: expected an integer from 1 to 1000, got {_short(n_observations)}")
+        if not (_real(shaping) and 0 <= shaping <= MAX_SHAPING):
+            raise ValueError(f"shaping: expected a number from 0 to {MAX_SHAPING:g}, got {_short(shaping)}")
+        if render_mode is not None and (not isinstance(render_mode, str) or render_mode not in RENDER_MODES):
+            raise ValueError(f"render_mode: expected None or one of {RENDER_MODES}, got {_short(render_mode)}")
         self.scripted, self.n, self.shaping = controller, int(n_observations), float(shaping)
         self.render_mode, self.metadata = render_mode, {**self.metadata, "render_fps": self.control_hz}
         render_size = checked_frame_size(render_size, "render_size")  # as the CLI's --size: 16 to 4096 px a side
-        self._camera = _frame_camera(camera, render_size) if render_mode else None
+        camera_pose = _checked_camera(camera, render_size)  # with or without a render mode, as render_size
+        self._camera = _frame_camera(camera_pose) if render_mode else None
         self.env = Env(self.experiment, visual=True if render_mode else None)
         n_joints = len(self.env.res.q_pregrasp)
         self.observation_space = spaces.Dict(
@@ -234,18 +257,38 @@ class DynamicGraspEnv(gymnasium.Env):
         return info
 
 
+def make_env(**kwargs) -> DynamicGraspEnv:
+    """gymnasium.make's entry point: a function, not the class, so that gymnasium passes `render_mode` through as
+    given (with the class's metadata in view, it turns "human" into "rgb_array" under a HumanRendering wrapper that
+    fails at the first reset without pygame); a mode not in metadata["render_modes"] is refused at construction."""
+    return DynamicGraspEnv(**kwargs)
+
+
 def _checked_rate(control_hz, rate_hz: float) -> float:
-    try:
-        hz = float(control_hz)
-    except (TypeError, ValueError):
-        raise ValueError(f"control_hz: expected a number, got {control_hz!r}") from None
-    if not (math.isfinite(hz) and 0 < hz <= rate_hz):
+    if not _real(control_hz):
+        raise ValueError(f"control_hz: expected a number (Hz), got {_short(control_hz)}")
+    hz = float(control_hz)
+    if not 0 < hz <= rate_hz:
         raise ValueError(f"control_hz: expected 0 < control_hz ≤ sim.rate_hz ({rate_hz:g}), got {control_hz!r}")
     return hz
 
 
-def _frame_camera(camera: str, size):
-    from dgrasp.sim.render_frames import FrameCamera, camera_pose
+def _checked_camera(camera, size):
+    """The pose of `camera` (a preset name of `dgrasp render`) at `size` pixels; ValueError naming camera."""
+    from dgrasp.sim.camera import PRESETS
+    from dgrasp.sim.render_frames import camera_pose
 
-    width, height = size
-    return FrameCamera(camera_pose(camera, width, height))
+    try:
+        if not isinstance(camera, str):
+            raise ValueError(camera)
+        return camera_pose(camera, *size)
+    except ValueError:  # camera_pose also takes "overview", scene.png's camera
+        raise ValueError(
+            f"camera: expected a preset of dgrasp render, one of {', '.join(PRESETS)}, got {_short(camera)}"
+        ) from None
+
+
+def _frame_camera(pose):
+    from dgrasp.sim.render_frames import FrameCamera
+
+    return FrameCamera(pose)

@@ -210,3 +210,47 @@ def test_the_smallest_render_size_renders():
     frame = env.render()
     env.close()
     assert frame.shape == (16, 16, 3) and frame.dtype == np.uint8
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"shaping": "1"}, r"shaping: expected a number from 0 to 100, got '1'"),
+        ({"shaping": 1e308}, "shaping: expected a number from 0 to 100"),
+        ({"shaping": 100.5}, "shaping: expected a number from 0 to 100"),
+        ({"shaping": -0.1}, "shaping: "),
+        ({"shaping": float("inf")}, "shaping: "),
+        ({"shaping": True}, "shaping: "),
+        ({"render_mode": "human"}, r"render_mode: expected None or one of \['rgb_array'\], got 'human'"),
+        ({"render_mode": "rgb_array_list"}, "render_mode: "),
+        ({"render_mode": ["rgb_array"]}, "render_mode: "),
+        ({"camera": "bogus"}, "camera: expected a preset of dgrasp render, one of side, "),
+        ({"camera": None}, "camera: "),
+        ({"camera": 3}, "camera: "),
+        ({"camera": ["side"]}, "camera: "),
+        ({"control_hz": True}, r"control_hz: expected a number \(Hz\), got True"),
+        ({"control_hz": "30"}, "control_hz: "),
+        ({"n_observations": True}, "n_observations: expected an integer from 1 to 1000, got True"),
+        ({"n_observations": 8.0}, "n_observations: "),
+        ({"n_observations": "8"}, "n_observations: "),
+        ({"n_observations": 0}, "n_observations: "),
+        ({"overrides": {"path": {"speed": 0.3}}}, r"overrides: path: a value is a scalar or a list, not a mapping"),
+        ({"overrides": {"path..speed": 0.3}}, "overrides: key 'path..speed' is not a dotted spec key"),
+        ({"overrides": {".speed": 0.3}}, "overrides: key '.speed' is not a dotted spec key"),
+        ({"spec": None, "overrides": {"seed": "!!int 0b11"}}, "overrides: seed: "),
+    ],
+)
+def test_every_argument_is_checked_at_construction_naming_it(kwargs, message):
+    """Through gymnasium.make, before any world exists: no TypeError, no argument taken as another (True as 1), no
+    mode gymnasium would wrap (HumanRendering failed at the first reset), no camera refused only at render()."""
+    with pytest.raises(ValueError, match="^" + message) as err:
+        gymnasium.make(dgrasp.gym.ENV_ID, **{"spec": SMOKE, **kwargs})
+    assert "--set" not in str(err.value)
+
+
+def test_numpy_arguments_are_taken():
+    env = make(shaping=np.float64(2.0), n_observations=np.int64(4), control_hz=np.float32(30.0), camera="top")
+    env.reset(seed=0)
+    _, reward, *_ = env.step(np.zeros(5, dtype=np.float32))
+    assert -1e3 < reward < 0 and env.unwrapped.n == 4
+    env.close()
