@@ -166,7 +166,7 @@ def _canonical(v):
     """A hashable key under which equal grid values meet: numbers by value (0.2 and 2e-1), lists and mappings
     item by item, a boolean never equal to a number."""
     if _number(v):
-        return ("number", float(v))
+        return ("number", v)  # 2 == 2.0 and their hashes agree; float() of a 400-digit int would overflow
     if isinstance(v, list | tuple):
         return ("list", tuple(_canonical(x) for x in v))
     if isinstance(v, dict):

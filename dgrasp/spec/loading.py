@@ -186,6 +186,7 @@ def _short(value: Any) -> str:
 
 _REPR = reprlib.Repr()
 _REPR.maxstring = _REPR.maxother = 80
+_REPR.maxlong = 4300  # an integer in full: SpecError shows a long one to 6 digits (dgrasp.spec.types.LONG_NUMBER)
 
 
 def _allowed_keys(loc: list[str], data: Any) -> str:

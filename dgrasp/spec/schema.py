@@ -17,7 +17,7 @@ from dgrasp.spec.base_section import BaseSpec, base_problem
 from dgrasp.spec.object_section import ObjectSpec
 from dgrasp.spec.path_section import ROBOT_BASE_XY, LinearPathSpec, PathSpec, path_extent
 from dgrasp.spec.profile_section import unresolved_profile
-from dgrasp.spec.types import Int, Num, Pair, Section
+from dgrasp.spec.types import Int, Num, Pair, Point, Section
 
 Degree = Annotated[Int, Field(ge=0, le=4)]
 PROFILE_CHANGE_KEYS = {"step": "at", "ramp": "at", "stop_and_go": "run_s", "segments": "length", "random": "rate"}
@@ -78,8 +78,8 @@ class ObserverSpec(Section):
         0.0, description="Gaussian noise on each observed coordinate (m, standard deviation)."
     )
     camera: Literal["side", "head"] = Field("side", description="Camera preset of observer.type camera.")
-    eye: tuple[Num, Num, Num] | None = Field(None, description="Camera position (m); null: the preset's.")
-    target: tuple[Num, Num, Num] | None = Field(None, description="Point the camera looks at (m); null: the preset's.")
+    eye: Point | None = Field(None, description="Camera position (m); null: the preset's.")
+    target: Point | None = Field(None, description="Point the camera looks at (m); null: the preset's.")
     fov: Annotated[Num, Field(gt=5, lt=150)] = Field(60.0, description="Camera vertical field of view (degrees).")
     width: Annotated[Int, Field(ge=32, le=1920)] = Field(320, description="Camera image width (px).")
     height: Annotated[Int, Field(ge=24, le=1080)] = Field(240, description="Camera image height (px).")
@@ -129,7 +129,9 @@ class PredictorSpec(Section):
     detect_drift: Annotated[Num, Field(ge=0, le=100)] = Field(
         2.0, description="Allowance k subtracted from each normalised innovation beyond its mean (2 for x and y)."
     )
-    delta: Annotated[Num, Field(gt=0)] = Field(1e8, description="Initial covariance P(0) = δ·I.")
+    delta: Annotated[Num, Field(ge=1e-6, le=1e12)] = Field(  # P − KφᵀP cancels δ-sized numbers; φᵀPφ overflows
+        1e8, description="Initial covariance P(0) = δ·I (above 1e12 the fit loses digits; below 1e-6 θ is pinned)."
+    )
     converge_tol: Annotated[Num, Field(gt=0, le=0.1)] = Field(
         0.002, description="Converged when the predicted path moves less than this between updates (m)."
     )

@@ -90,3 +90,19 @@ def test_an_unreachable_pregrasp_is_refused_before_anything_runs(tmp_path, comma
     extra = ["--dry-run"] if command == "evaluate" else []
     assert_refused(run(command, str(spec), *out, *extra, cwd=tmp_path), "far.yaml: arm.pregrasp: ", "out of the panda")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("assignments", "fragment"),
+    [
+        (
+            ["predictor.delta=1e308"],
+            "predictor.delta: Input should be less than or equal to 1000000000000 (got 1e+308)",
+        ),
+        (["observer.type=camera", "observer.eye=[0.6, 0, 1e300]"], "observer.eye: item 2: "),
+    ],
+)
+def test_an_extreme_finite_value_is_the_only_line(tmp_path, assignments, fragment):
+    """No numpy RuntimeWarning before the refusal (1e300 overflowed the camera check, 1e308 the RLS's P = δI)."""
+    result = run("validate", SMOKE, *[a for s in assignments for a in ("--set", s)], cwd=tmp_path)
+    assert_refused(result, fragment)

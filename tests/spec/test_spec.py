@@ -12,6 +12,7 @@ from dgrasp.spec import (
     validate_spec,
     with_overrides,
 )
+from dgrasp.spec.grid import grid_points
 from tests.conftest import EXPERIMENTS
 
 
@@ -206,3 +207,47 @@ def test_spec_is_frozen():
     spec = ExperimentSpec()
     with pytest.raises(Exception, match="frozen"):
         spec.seed = 3
+
+
+HUGE = "1" + "0" * 300  # a 301-digit number
+
+
+@pytest.mark.parametrize(
+    ("assignment", "fragment"),
+    [
+        (
+            f"predictor.delta={HUGE}.0",
+            "predictor.delta: Input should be less than or equal to 1000000000000 (got 1e+300)",
+        ),
+        (f"path.speed={HUGE}.0", "path.start_distance: the path spans y in [0.375, 1.25e+299] m"),
+        (f"seed={HUGE}", "seed: Input should be less than 4294967296 (got 1e+300)"),
+        (f"seed=-{HUGE}{HUGE}", "seed: Input should be greater than or equal to 0 (got ≈-1e+601)"),
+    ],
+)
+def test_a_refusal_shows_a_long_number_to_six_digits(assignment, fragment):
+    """A value of 301 digits, typed or computed from one (a path spanning 1e299 m printed with :.3f), is not echoed
+    in full; nor in a --grid source."""
+    with pytest.raises(SpecError) as err:
+        validate_spec(apply_override({}, assignment), "spec.yaml")
+    assert fragment in str(err.value) and "0" * 20 not in str(err.value) and len(str(err.value)) < 200
+    with pytest.raises(SpecError) as err:
+        grid_points(validate_spec({}, "spec.yaml"), [f"{assignment},1"])
+    assert str(err.value).startswith("--grid ") and "0" * 20 not in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "text", ["tpose-1234567890123456789.csv", "/runs/12345678901234567890/a", "12345678901234567890.yaml"]
+)
+def test_digits_in_a_file_name_are_kept(text):
+    assert (
+        SpecError(text, "k", f"see {text}").message == f"see {text}" and str(SpecError(text, "", "x")) == f"{text}: x"
+    )
+
+
+@pytest.mark.parametrize(("delta", "ok"), [(1e-6, True), (1e12, True), (9.9e-7, False), (1.01e12, False)])
+def test_predictor_delta_is_bounded(delta, ok):
+    if ok:
+        assert validate_spec({"predictor": {"delta": delta}}, "x").predictor.delta == delta
+    else:
+        with pytest.raises(SpecError, match=r"predictor\.delta"):
+            validate_spec({"predictor": {"delta": delta}}, "x")
