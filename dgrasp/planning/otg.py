@@ -16,6 +16,7 @@ import ruckig
 
 RANGE_MARGIN = 0.01  # rad: a trajectory keeps this inside each joint's range (the measured joints lead it by ~0.01)
 STATE_MARGIN = 1e-4  # a start velocity or acceleration is clipped this fraction inside its limit (see `plan`)
+RUCKIG_ERRORS = (ruckig.RuckigError,)  # ruckig's own failure (it derives from Exception, not RuntimeError)
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,7 @@ def plan(start: JointState, target: JointState, limits: Limits, minimum_duration
     trajectory = ruckig.Trajectory(n)
     try:
         result = ruckig.Ruckig(n).calculate(inp, trajectory)
-    except (ruckig.RuckigError, RuntimeError, ValueError) as exc:  # RuckigError derives from Exception only
+    except (*RUCKIG_ERRORS, RuntimeError, ValueError) as exc:
         return OTGResult(None, time.perf_counter() - t0, f"ruckig: {_first_line(exc)}", error=True)
     wall = time.perf_counter() - t0
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):

@@ -10,12 +10,18 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from dgrasp.controllers import make_controller
 from dgrasp.controllers.base import Controller, Phase, TrialView
 from dgrasp.failures import Failure
+from dgrasp.planning.otg import RUCKIG_ERRORS
 from dgrasp.spec import ExperimentSpec
 from dgrasp.trial.env import Env, trial_rng
 from dgrasp.trial.recorder import WALL_CLOCK_COLUMNS, Recorder, Stop, TrialResult
+
+# a library's numerical failure inside a controller: the trial's planner_error, never a bug
+LIBRARY_ERRORS = (*RUCKIG_ERRORS, np.linalg.LinAlgError)
 
 __all__ = ["WALL_CLOCK_COLUMNS", "TrialResult", "TrialView", "run_trial", "trial_rng"]
 
@@ -76,14 +82,12 @@ class TrialRun:
         self.command = self._controller(controller.act, step)
 
     def _controller(self, call, *args):
-        """`call(*args)` on the controller; an exception of a library it calls (ruckig's RuckigError, numpy's
-        LinAlgError: a class defined outside dgrasp and the builtins) ends the trial as a planner_error that keeps
-        what it measured. dgrasp's own exceptions (bugs) go on to the batch, which records them as `error`."""
+        """`call(*args)` on the controller; a numerical failure of a library it plans with (LIBRARY_ERRORS) ends the
+        trial as a planner_error that keeps what it measured. Every other exception (a bug, in dgrasp or in how it
+        calls a library) goes on to the batch, which records it as `error`."""
         try:
             return call(*args)
-        except Exception as exc:
-            if not _from_library(exc):
-                raise
+        except LIBRARY_ERRORS as exc:
             where = f"{type(exc).__module__}.{type(exc).__qualname__}"
             raise Stop(Failure.PLANNER_ERROR, f"{where} at t = {self.env.world.t:.3f} s: {_first_line(exc)}") from exc
 
@@ -113,11 +117,6 @@ class TrialRun:
         if self.example:
             _example_end(self.env, self.recorder, t_end, self.controller)
         return self.recorder.result(self.controller, t_end, wall)
-
-
-def _from_library(exc: Exception) -> bool:
-    """Whether `exc`'s class comes from a library (not dgrasp, not Python's builtins)."""
-    return type(exc).__module__.split(".")[0] not in ("builtins", "dgrasp")
 
 
 def _first_line(exc: Exception) -> str:

@@ -36,6 +36,10 @@ class BugController(RaisingController):
     error = KeyError("a bug in dgrasp")
 
 
+class AxisBugController(RaisingController):
+    error = np.exceptions.AxisError("axis 2 is out of bounds for array of dimension 1")  # a bug, raised by numpy
+
+
 @pytest.fixture(scope="module")
 def smoke():
     return load_spec(EXPERIMENTS / "smoke.yaml")
@@ -54,7 +58,8 @@ def test_a_library_error_in_the_controller_keeps_the_trials_measured_columns(smo
     assert result.compute_charged_s > 0 and result.ik_solves > 0 and not math.isnan(result.t_converged)
 
 
-def test_dgrasps_own_exception_still_reaches_the_batch(smoke):
-    spec = with_overrides(smoke, ["controller.type=tests.trial.test_library_errors:BugController"])
-    with pytest.raises(KeyError, match="a bug in dgrasp"):
+@pytest.mark.parametrize(("cls", "kind"), [("BugController", KeyError), ("AxisBugController", IndexError)])
+def test_a_bug_still_reaches_the_batch_even_when_a_library_raises_it(smoke, cls, kind):
+    spec = with_overrides(smoke, [f"controller.type=tests.trial.test_library_errors:{cls}"])
+    with pytest.raises(kind):  # AxisError is an IndexError: a bug in how dgrasp indexes, never a grasp's failure
         run_trial(spec, 0)
