@@ -3,6 +3,7 @@ usual permissions (readable by group and others as the umask allows)."""
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -46,19 +47,29 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 def overwrite_in_place(path: str | Path, data: bytes) -> None:
     """Rewrite a small existing file in place, for when its atomic rewrite failed for want of space: only when
-    `data` fits in the blocks the file already holds, so the write needs no new block. Raises OSError otherwise
-    (the file is then left as it was)."""
-    fd = os.open(path, os.O_WRONLY)
+    `data` fits in the blocks the file already holds, so the write needs no new block. Raises OSError otherwise;
+    a write that fails part-way (a copy-on-write disk, an I/O error) puts the old bytes back where it can."""
+    fd = os.open(path, os.O_RDWR)
     try:
         if len(data) > os.fstat(fd).st_blocks * 512:
             raise OSError(errno.ENOSPC, "no space to rewrite it in place", str(path))
-        view = memoryview(data)
-        while view:
-            view = view[os.write(fd, view) :]
-        os.ftruncate(fd, len(data))
-        os.fsync(fd)
+        old = os.pread(fd, os.fstat(fd).st_size, 0)
+        try:
+            _write_at_start(fd, data)
+        except OSError:
+            with contextlib.suppress(OSError):
+                _write_at_start(fd, old)
+            raise
     finally:
         os.close(fd)
+
+
+def _write_at_start(fd: int, data: bytes) -> None:
+    offset = 0
+    while offset < len(data):
+        offset += os.pwrite(fd, data[offset:], offset)
+    os.ftruncate(fd, len(data))
+    os.fsync(fd)
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -21,9 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from dgrasp.errors import note, one_line
+from dgrasp.errors import one_line
 
 DASK_CONNECT_S = 10.0  # how long a Dask client waits for its scheduler (s)
+STOP_CODES = (-signal.SIGTERM, -signal.SIGINT)  # a worker ended by these was stopped, not crashed
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,9 @@ class Interrupts:
         self.count += 1
         if self.count == 1 and not self._defer:
             raise KeyboardInterrupt(f"signal {signum}")
-        note("stopping: the finished trials and run.json are being written; this takes a moment")
+        if self.count == 2 or (self.count == 1 and self._defer):  # said once; os.write, as print may not reenter
+            with contextlib.suppress(OSError):
+                os.write(2, b"dgrasp: stopping: the finished trials and run.json are being written\n")
 
     @contextlib.contextmanager
     def deferred(self):
@@ -113,10 +116,18 @@ class Interrupts:
 def interrupt_once():
     """While the block runs (in the main thread), the first SIGINT or SIGTERM raises KeyboardInterrupt and every
     later one is only counted and noted, so the clean-up after the first (stopping the workers, writing the tables
-    and run.json) is never cut short by a second Ctrl-C. Yields the Interrupts."""
+    and run.json, printing how to resume) is never cut short by a second Ctrl-C. Yields the Interrupts; a block
+    inside another shares its count."""
+    if isinstance(signal.getsignal(signal.SIGINT), Interrupts):  # inside another such block: it goes on counting
+        yield signal.getsignal(signal.SIGINT)
+        return
     interrupts = Interrupts()
     try:
-        previous = {sig: signal.signal(sig, interrupts) for sig in (signal.SIGINT, signal.SIGTERM)}
+        previous = {
+            sig: signal.signal(sig, interrupts)
+            for sig in (signal.SIGINT, signal.SIGTERM)
+            if signal.getsignal(sig) is not signal.SIG_IGN  # ignored on entry (`cmd &`): it stays ignored
+        }
     except ValueError:  # not the main thread: leave signals alone
         yield interrupts
         return
@@ -195,6 +206,8 @@ def _pool(jobs: Sequence[Job], workers: int, timeout: float | None) -> Iterator[
                 except FutureTimeout:
                     yield JobResult(job.key, None, _timeout_text(timeout), kind="wall_timeout")
                 except ProcessExpired as exc:
+                    if exc.exitcode in STOP_CODES:  # stopped like the batch (SIGTERM to the group): no result
+                        raise KeyboardInterrupt(f"worker stopped by signal {-exc.exitcode}") from None
                     yield JobResult(job.key, None, f"crash: worker died (exit code {exc.exitcode})", kind="crash")
                 except Exception as exc:
                     detail = getattr(exc, "traceback", "") or repr(exc)

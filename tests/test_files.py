@@ -23,3 +23,25 @@ def test_what_would_need_a_new_block_is_refused_and_the_file_left_as_it_was(tmp_
     with pytest.raises(OSError) as refused:
         overwrite_in_place(path, b"x" * (os.stat(path).st_blocks * 512 + 1))
     assert refused.value.errno == errno.ENOSPC and path.read_bytes() == before
+
+
+def test_a_write_that_fails_part_way_puts_the_old_bytes_back(tmp_path, monkeypatch):
+    from dgrasp import files
+
+    path = tmp_path / "run.json"
+    atomic_write_json(path, {"status": "running", "pad": "x" * 300})
+    before = path.read_bytes()
+    real = os.pwrite
+    calls = []
+
+    def failing(fd, data, offset):  # the first write lands half, then the disk fails; the restore goes through
+        calls.append(offset)
+        if len(calls) == 1:
+            real(fd, data[: len(data) // 2], offset)
+            raise OSError(errno.EIO, "Input/output error")
+        return real(fd, data, offset)
+
+    monkeypatch.setattr(files.os, "pwrite", failing)
+    with pytest.raises(OSError, match="Input/output"):
+        overwrite_in_place(path, json_bytes({"status": "failed", "finished": 12}))
+    assert path.read_bytes() == before

@@ -11,8 +11,10 @@ rewritten atomically as the run goes and at the end. run.json ends `ok`, `interr
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shlex
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -51,6 +53,7 @@ __all__ = [
 ]
 
 REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
+STORAGE_FIX = {errno.ENOSPC: "Make room", errno.EDQUOT: "Make room", errno.EFBIG: "Raise the file-size limit"}
 REFRESH_SHARE = 0.05  # and at most this share of the run's time: the next rewrite waits 1/share × the last one
 EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
 JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
@@ -235,11 +238,16 @@ def run(batch: Batch) -> EvalResult:
     run.json): build the t_pose tables it lacks, take the folder, and decide under its lock what the journal keeps."""
     opts, out_dir, points = batch.opts, batch.out_dir, batch.points
     cache.prepare_tables([p.spec for p in points], opts.workers)
-    with locked_run(out_dir, opts.argv), runner.sigterm_as_interrupt():
-        prepared = journal.prepare(out_dir, {p.config_hash for p in points}, opts.trials, opts.resume, opts.force)
-        for text in prepared.notes:
-            note(text)
-        return _run_locked(batch.spec, points, out_dir, opts, prepared.records)
+    with runner.interrupt_once() as interrupts:  # from here on, a second Ctrl-C never cuts an ending short
+        try:
+            with locked_run(out_dir, opts.argv):
+                configs = {p.config_hash for p in points}
+                prepared = journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force)
+                for text in prepared.notes:
+                    note(text)
+                return _run_locked(batch.spec, points, out_dir, opts, prepared.records, interrupts)
+        except KeyboardInterrupt:  # before the first trial could start: the folder's trials are as they were
+            return EvalResult(pd.DataFrame(), pd.DataFrame(), True, resume_command(opts))
 
 
 @dataclass
@@ -273,7 +281,7 @@ class _Tables:
         return frame, summary
 
 
-def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[dict]) -> EvalResult:
+def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[dict], interrupts) -> EvalResult:
     start = time.perf_counter()
     resolved = with_overrides(spec, [f"evaluate.trials={opts.trials}"], source="--trials")
     run = RunFolder(out_dir, "evaluate", resolved, argv=list(opts.argv)).start()
@@ -283,11 +291,11 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     if opts.tier is not None:
         run.info.update(tier=opts.tier)
     tables = _Tables(points, out_dir, list(previous))
-    tables.refresh(force=True)
     done = {f"{r['config']}:{r['trial']}" for r in previous}
     interrupted, storage = False, None
-    with runner.interrupt_once() as interrupts, _pybullet_log(out_dir):
+    with _pybullet_log(out_dir):
         try:
+            tables.refresh(force=True)
             with journal.Journal(out_dir / journal.NAME) as writer:
                 with runner.rich_progress("trials", len(points) * opts.trials - len(done)) as progress:
                     run_batch(
@@ -326,13 +334,18 @@ def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float
         summary = summary_frame(frame, points)
     result = _result(frame, summary, tables.new, interrupted, opts)
     result.wall_s = time.perf_counter() - start
-    counts = {"finished": len(frame), "errored": int(frame["failure_reason"].isin(ERRORED).sum())}
+    errored = int(frame["failure_reason"].isin(ERRORED).sum()) if len(frame) else 0
+    counts = {"finished": len(frame), "errored": errored}
     if storage is not None:
         where = storage.filename or out_dir
-        run.finish("failed", **counts, error=f"storage: {where}: {storage.strerror}")
+        try:
+            run.finish("failed", **counts, error=f"storage: {where}: {storage.strerror}")
+            unsaid = ""
+        except OSError:
+            unsaid = " (run.json could not be updated)"
         raise StorageError(
-            f"{where}: {storage.strerror}; the {len(frame)} finished trials are kept in {out_dir / journal.NAME}. "
-            f"Make room, then resume with: {result.resume_command}"
+            f"{where}: {storage.strerror}; the {len(frame)} finished trials are kept in {out_dir / journal.NAME}"
+            f"{unsaid}. {STORAGE_FIX.get(storage.errno, 'Fix the disk')}, then resume with: {result.resume_command}"
         )
     if interrupted:
         run.finish("interrupted", **counts)
@@ -349,13 +362,17 @@ def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptio
     if errored:
         reason, detail = errored[0]["failure_reason"], str(errored[0].get("detail", ""))
         first = detail if detail.startswith(f"{reason}:") else f"{reason}: {detail}"
+    return EvalResult(frame, summary, interrupted, resume_command(opts), 0.0, len(new), len(errored), first)
+
+
+def resume_command(opts: BatchOptions) -> str:
+    """The command line that resumes this batch: its own, without --force, with --resume (`python -m dgrasp`
+    with this interpreter's path)."""
     argv = [a for a in opts.argv if a != "--force"]
-    if argv and Path(argv[0]).name == "__main__.py":  # `python -m dgrasp`
-        argv = ["python", "-m", "dgrasp", *argv[1:]]
+    if argv and Path(argv[0]).name == "__main__.py":
+        argv = [sys.executable, "-m", "dgrasp", *argv[1:]]
     command = " ".join(shlex.quote(a) for a in argv)
-    if "--resume" not in argv:
-        command += " --resume"
-    return EvalResult(frame, summary, interrupted, command, 0.0, len(new), len(errored), first)
+    return command if "--resume" in argv else f"{command} --resume"
 
 
 @contextlib.contextmanager

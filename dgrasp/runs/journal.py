@@ -2,15 +2,17 @@
 ends, so an interrupted run loses nothing.
 
 A record is {"config": the hash of the setting's resolved spec, "trial": its index, "grid": the grid values,
-"row": the trials.csv row, "example": optional geometry}. On --resume every line is checked (fields, types, the
-trial index against --trials, duplicates, settings of another spec); a bad line is an error naming its line
-number, never a finished trial, and with --force it is dropped (the old journal is kept as trials.jsonl.bak). An
-unterminated last line is a write the run did not finish: it is dropped and that trial runs again.
+"row": the trials.csv row, "example": optional geometry, "check": a digest of the rest}. On --resume every line is
+checked (fields, types, an edit by hand, the trial index against --trials, duplicates, settings of another spec);
+a bad line is an error naming its line number, never a finished trial, and with --force it is dropped (the old
+journal is kept as trials.jsonl.bak). An unterminated last line is a write the run did not finish: it is dropped
+and that trial runs again.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 from collections.abc import Collection
@@ -108,9 +110,13 @@ def _check_line(number: int, raw: bytes, configs: Collection[str], trials: int, 
         obj = json.loads(raw)
     except (json.JSONDecodeError, UnicodeDecodeError):
         return Problem(number, "not valid JSON", "corrupt"), None
+    except RecursionError:
+        return Problem(number, "not valid JSON (nested too deeply)", "corrupt"), None
     why = malformed(obj)
     if why is not None:
         return Problem(number, why, "corrupt"), None
+    if edited(obj):
+        return Problem(number, "changed since it was written (its check does not match)", "corrupt"), None
     config, trial = obj["config"], obj["trial"]
     if config not in configs:
         return Problem(number, f"a trial of another spec (setting {config:.12})", "foreign"), None
@@ -148,9 +154,10 @@ def valid_records(path: Path) -> tuple[int, int]:
     good = 0
     for raw in lines:
         try:
-            good += malformed(json.loads(raw)) is None
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            pass
+            obj = json.loads(raw)
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
+            continue
+        good += malformed(obj) is None and not edited(obj)
     return good, len(lines)
 
 
@@ -163,10 +170,14 @@ def finished(folder: Path) -> int:
 
 
 def _csv_rows(csv: Path) -> int:
+    """trials.csv's rows (a file with no header or no rows has none; one that cannot be read counts as one, so
+    whatever it holds is not overwritten without --force)."""
     if not csv.is_file():
         return 0
     try:
         return len(pd.read_csv(csv))
+    except pd.errors.EmptyDataError:
+        return 0
     except (ValueError, OSError, pd.errors.ParserError):
         return 1 if csv.stat().st_size else 0
 
@@ -186,13 +197,15 @@ def _refusal(folder: Path, configs: Collection[str], trials: int) -> JournalErro
     if not lines and not path.read_bytes().strip():
         return None
     if not good:
-        return JournalError(f"{path}: {lines or 1} lines, none a finished trial; --force to start over")
+        lines = max(lines, 1)
+        return JournalError(f"{path}: {lines} line{'s' * (lines > 1)}, none a finished trial; --force to start over")
     s = scan(path, configs, trials)
     if not s.problems:
         return JournalError(f"{good} finished trials in {folder}; --resume to continue, --force to start over")
+    keep = ", or --resume --force to keep the good ones" if s.records else ""
     return JournalError(
         f"{good} finished trials in {folder}, and the journal cannot be resumed as it is ({error(s, trials)}); "
-        "--force to start over, or --resume --force to keep the good ones"
+        f"--force to start over{keep}"
     )
 
 
@@ -204,6 +217,10 @@ def prepare(folder: Path, configs: Collection[str], trials: int, resume: bool, f
         if not force and (refusal := _refusal(folder, configs, trials)) is not None:
             raise refusal
         if not path.is_file():
+            return Prepared([], [])
+        if not force:  # an empty journal (a run stopped before its first trial): nothing to keep, no backup to replace
+            if write:
+                path.unlink()
             return Prepared([], [])
         n = finished(folder)
         if write:
@@ -235,7 +252,22 @@ def rewrite(path: Path, records) -> None:
 
 
 def dumps(record: dict) -> str:
-    return json.dumps(record, default=_json_default)
+    """A record's journal line: its JSON with `check`, a digest of the rest, last (so an edit by hand shows)."""
+    text = json.dumps({k: v for k, v in record.items() if k != "check"}, default=_json_default)
+    return f'{text[:-1]}, "check": "{_digest(text)}"}}'
+
+
+def _digest(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def edited(obj: dict) -> bool:
+    """Whether a parsed record's content differs from what its `check` was made of (a record without one, from an
+    older dgrasp, is taken as it is)."""
+    if "check" not in obj:
+        return False
+    body = {k: v for k, v in obj.items() if k != "check"}
+    return obj["check"] != _digest(json.dumps(body))
 
 
 def _json_default(value):
@@ -247,9 +279,10 @@ def _json_default(value):
 class Journal:
     """The append-only writer: each record is one write(2) of a whole line, fsynced before append() returns.
 
-    A trial already in the journal (this run's, or one another process appended) is refused at append time, so
-    the journal never holds a trial twice. A write that fails (a full disk) is cut back to the last whole line
-    before the error propagates, so the journal never ends in a torn line it wrote."""
+    A trial already in the journal (this run's, or one appended since the last look by whoever held the folder)
+    is refused at append time, so the journal never holds a trial twice; appends are made under the folder lock.
+    A write that fails (a full disk) is cut back to the last whole line before the error propagates, so the
+    journal never ends in a torn line it wrote."""
 
     def __init__(self, path: Path):
         self.path = Path(path)
@@ -292,7 +325,7 @@ class Journal:
             data = fh.read(size - self._scanned)
         end = data.rfind(b"\n") + 1
         for raw in data[:end].split(b"\n"):
-            with contextlib.suppress(ValueError, TypeError, KeyError):
+            with contextlib.suppress(ValueError, TypeError, KeyError, RecursionError):
                 obj = json.loads(raw)
                 self._keys.add((obj["config"], obj["trial"]))
         self._scanned += end

@@ -1,5 +1,6 @@
 """One run per folder: an exclusive flock(2) on the run folder itself, held through an open descriptor for the whole
-run, and DIR/run.lock, a small JSON file naming the holder (pid, host, command, start time).
+run, and DIR/run.lock, a small JSON file naming the holder (pid, host, command, start time), flocked as well (a
+network filesystem such as NFS may lock a folder for one host only, but locks a file for every host).
 
 The kernel drops the lock when the holder dies, however it dies, and no file operation can fake it: removing or
 replacing run.lock under a live run lets no second run in, because the lock is on the folder, not on the file.
@@ -79,6 +80,7 @@ class RunLock:
         self.path = self.folder / LOCK_NAME
         self.stale: Holder | None = None  # the holder of a stale lock taken over
         self._fd: int | None = None  # the folder, open and flocked while the run holds it
+        self._file_fd: int | None = None  # run.lock, flocked too: a network filesystem may lock folders per host
         self._created: list[Path] = []
 
     def __enter__(self) -> RunLock:
@@ -102,6 +104,7 @@ class RunLock:
             _write_holder(self.path, Holder.me(self.command))
         except BaseException as exc:
             os.close(fd)
+            self._close_file()
             self._remove_created()
             if isinstance(exc, OSError):
                 raise _cannot(self.folder, exc) from None
@@ -115,6 +118,7 @@ class RunLock:
         fd = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self._file_fd = _flock_file(self.path)
         except BlockingIOError:
             os.close(fd)
             raise _held(self.folder) from None
@@ -145,7 +149,13 @@ class RunLock:
         finally:
             os.close(self._fd)
             self._fd = None
+            self._close_file()
             self._remove_created()
+
+    def _close_file(self) -> None:
+        if self._file_fd is not None:
+            os.close(self._file_fd)
+            self._file_fd = None
 
     def _remove_created(self) -> None:
         for path in reversed(self._created):
@@ -217,6 +227,20 @@ def _write_holder(path: Path, holder: Holder) -> None:
         os.write(fd, (json.dumps(asdict(holder)) + "\n").encode())
     finally:
         os.close(fd)
+
+
+def _flock_file(path: Path) -> int | None:
+    """run.lock opened (created, never truncated) and flocked: the descriptor, or None where the filesystem has no
+    flock. Raises BlockingIOError when another process holds it (on NFS: a run on another host)."""
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        os.close(fd)
+        if exc.errno in _NO_LOCKS:
+            return None
+        raise
+    return fd
 
 
 def _same_file(fd: int, path: Path) -> bool:

@@ -123,6 +123,7 @@ def load_for_grid(path, sets: Sequence[str], grid: Sequence[str]) -> ExperimentS
     from dgrasp.spec import load_spec
 
     check_set_and_grid(sets, grid)
+    check_grid_size(grid)
     try:
         return load_spec(path, sets)
     except SpecError as exc:

@@ -3,6 +3,7 @@ and what a plain rerun refuses to destroy. The CLI-level cases with real runs ar
 
 import json
 
+import numpy as np
 import pytest
 
 from dgrasp.runs import journal
@@ -34,7 +35,7 @@ def test_an_unfinished_last_line_is_dropped_and_reported(tmp_path):
     prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
     assert [r["trial"] for r in prepared.records] == [0]
     assert "line 2" in prepared.notes[0] and "unfinished" in prepared.notes[0]
-    assert path.read_text() == json.dumps(record(0)) + "\n"
+    assert path.read_text() == journal.dumps(record(0)) + "\n"
 
 
 DAMAGE = {
@@ -118,7 +119,7 @@ def test_a_dry_look_changes_nothing(tmp_path):
 
 def test_the_rerun_refusal_counts_valid_records_not_lines(tmp_path):
     write(tmp_path, "garbage")
-    with pytest.raises(JournalError, match=r"1 lines, none a finished trial; --force to start over$"):
+    with pytest.raises(JournalError, match=r"1 line, none a finished trial; --force to start over$"):
         journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
     write(tmp_path, record(0), "garbage", "[1, 2]", record(1))
     with pytest.raises(JournalError, match=r"^2 finished trials .*cannot be resumed as it is.*line 2") as refused:
@@ -128,9 +129,18 @@ def test_the_rerun_refusal_counts_valid_records_not_lines(tmp_path):
     assert [r["trial"] for r in prepared.records] == [0, 1]
 
 
-def test_an_empty_journal_protects_nothing(tmp_path):
+def test_an_empty_journal_protects_nothing_and_replaces_no_backup(tmp_path):
+    (tmp_path / journal.BACKUP).write_text(json.dumps(record(0)) + "\n")  # what an earlier --force kept
     write(tmp_path, end="")
-    assert journal.prepare(tmp_path, {A}, 3, resume=False, force=False).records == []
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
+    assert prepared.records == [] and prepared.notes == [] and not (tmp_path / journal.NAME).exists()
+    assert (tmp_path / journal.BACKUP).read_text() == json.dumps(record(0)) + "\n"
+
+
+def test_a_journal_of_another_spec_suggests_no_resume(tmp_path):
+    write(tmp_path, record(0, config=B), record(1, config=B))
+    with pytest.raises(JournalError, match=r"of another spec.*; --force to start over$"):
+        journal.prepare(tmp_path, {A}, 3, resume=False, force=False)
 
 
 def test_append_refuses_a_trial_already_in_the_journal_by_any_writer(tmp_path):
@@ -142,3 +152,43 @@ def test_append_refuses_a_trial_already_in_the_journal_by_any_writer(tmp_path):
             other.write(json.dumps(record(1)) + "\n")
         assert not mine.append(record(1)) and mine.append(record(1, config=B))
     assert [(r["config"], r["trial"]) for r in journal.scan(path, {A, B}, 3).records] == [(A, 0), (A, 1), (B, 1)]
+
+
+def test_a_trials_csv_with_no_rows_protects_nothing(tmp_path):
+    (tmp_path / "trials.csv").write_text("\n")  # what a run that stopped before its first trial leaves
+    assert journal.prepare(tmp_path, {A}, 3, resume=False, force=False).records == []
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda r: r["row"].update(success=False, failure_reason="missed"),
+        lambda r: r["row"].__setitem__("seed", 8),
+        lambda r: r["row"].__setitem__("evil", 1),  # a column no trial has
+        lambda r: r.__setitem__("grid", {"path.speed": 0.3}),
+        lambda r: r["row"].__setitem__("speed", float("inf")),
+    ],
+)
+def test_a_record_edited_by_hand_is_refused_naming_its_line(tmp_path, edit):
+    lines = [json.loads(journal.dumps(record(t))) for t in range(3)]
+    edit(lines[1])
+    write(tmp_path, *[journal.dumps(r) if i != 1 else json.dumps(r) for i, r in enumerate(lines)])
+    with pytest.raises(JournalError, match=r"line 2: changed since it was written"):
+        journal.prepare(tmp_path, {A}, 3, resume=True, force=False)
+    prepared = journal.prepare(tmp_path, {A}, 3, resume=True, force=True, write=False)
+    assert [r["trial"] for r in prepared.records] == [0, 2]
+
+
+def test_a_written_record_reads_back_as_written_and_passes_its_check(tmp_path):
+    rec = record(0)
+    rec["row"].update(grasp_time=float("nan"), pred_error=np.float64(0.1) / 3, plans=np.int64(4), ok=np.bool_(True))
+    with journal.Journal(tmp_path / journal.NAME) as writer:
+        writer.append(rec)
+    (back,) = journal.scan(tmp_path / journal.NAME, {A}, 1).records
+    assert not journal.edited(back) and journal.dumps(back) == (tmp_path / journal.NAME).read_text().strip()
+
+
+def test_a_line_nested_too_deeply_is_a_bad_line_not_a_crash(tmp_path):
+    write(tmp_path, record(0), "[" * 100_000 + "]" * 100_000)
+    with pytest.raises(JournalError, match=r"line 2: not valid JSON \(nested too deeply\)"):
+        journal.prepare(tmp_path, {A}, 3, resume=True, force=False)

@@ -117,3 +117,31 @@ def test_removing_the_lock_file_under_a_live_run_lets_no_second_run_in(tmp_path)
         holder.wait()
     with RunLock(folder):
         pass
+
+
+HOLD_FILE_ONLY = """
+import fcntl, json, os, time
+fd = os.open({path!r}, os.O_RDWR | os.O_CREAT)
+os.write(fd, json.dumps({{"pid": 1, "host": "other-host", "command": "B", "since": "?"}}).encode())
+fcntl.flock(fd, fcntl.LOCK_EX)
+print("held", flush=True)
+time.sleep(30)
+"""
+
+
+def test_a_run_lock_held_where_the_folder_lock_does_not_reach_is_respected(tmp_path):
+    """On NFS a folder's flock may hold for one host only; run.lock's flock holds for all. A process holding only
+    run.lock (as a run on another host appears) keeps this run out, and its run.lock is left as it was."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    script = HOLD_FILE_ONLY.format(path=str(folder / LOCK_NAME))
+    holder = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        before = (folder / LOCK_NAME).read_bytes()
+        with pytest.raises(LockError, match=r"in use by another dgrasp run \(pid 1 on other-host \(B\)"):
+            RunLock(folder).acquire()
+        assert (folder / LOCK_NAME).read_bytes() == before
+    finally:
+        holder.kill()
+        holder.wait()

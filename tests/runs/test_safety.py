@@ -152,8 +152,16 @@ def _duplicate(folder):
 
 def _index_out_of_range(folder):
     lines = _lines(folder)
-    lines[1] = lines[1].replace('"trial": 1', '"trial": 7')
+    record = json.loads(lines[1])
+    record["trial"] = record["row"]["trial"] = 7  # a whole record of a run with more trials, not an edit
+    lines[1] = journal_line(record)
     (folder / "trials.jsonl").write_text("\n".join(lines) + "\n")
+
+
+def journal_line(record):
+    from dgrasp.runs.journal import dumps
+
+    return dumps(record)
 
 
 def _missing_row(folder):
@@ -394,14 +402,17 @@ def assert_ended_failed_and_resumes(out, done, trials):
     assert done.returncode == 1 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
     journal = (out / "trials.jsonl").read_bytes()
     kept = journal.count(b"\n")
-    assert journal.endswith(b"\n") and 0 < kept < trials  # whole lines only: the failed write was cut back
+    assert journal.endswith(b"\n") or not journal  # whole lines only: the failed write was cut back
+    assert kept < trials
     assert f"the {kept} finished trials are kept" in lines[0] and lines[0].endswith(" --resume")
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "failed" and info["finished"] == kept and info["error"].startswith("storage: ")
     again = storage_run(out, trials)
+    if not kept:  # nothing finished: nothing to protect, a plain rerun may start
+        assert again.returncode == 0, again.stderr
+        return
     command = shlex.split(lines[0].split("resume with: ")[1])
-    assert command[:3] == ["python", "-m", "dgrasp"]  # the command that was run, as the user would retype it
-    resumed = subprocess.run([sys.executable, *command[1:]], capture_output=True, text=True, env=quiet_env())
+    resumed = subprocess.run(command, capture_output=True, text=True, env=quiet_env())  # as printed
     assert again.returncode == 2 and "--resume to continue" in again.stderr  # a plain rerun is still refused
     assert resumed.returncode == 0, resumed.stderr
     records = [json.loads(x) for x in (out / "trials.jsonl").read_text().splitlines()]
@@ -411,9 +422,10 @@ def assert_ended_failed_and_resumes(out, done, trials):
     assert len(pd.read_csv(out / "trials.csv")) == trials
 
 
-def test_a_file_that_cannot_grow_ends_the_run_failed_and_resume_completes_it(tmp_path):
+@pytest.mark.parametrize("limit", [40_000, 20_000])  # after some trials; at the very first (its record is ~28 kB)
+def test_a_file_that_cannot_grow_ends_the_run_failed_and_resume_completes_it(tmp_path, limit):
     out = tmp_path / "run"
-    assert_ended_failed_and_resumes(out, storage_run(out, 30, limit=40_000), 30)
+    assert_ended_failed_and_resumes(out, storage_run(out, 30, limit=limit), 30)
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
@@ -443,13 +455,32 @@ def test_ctrl_c_pressed_again_and_again_with_two_workers_keeps_the_resume_hint_a
     deadline = time.time() + 120
     while time.time() < deadline and (not journal.exists() or journal.read_bytes().count(b"\n") < 2):
         time.sleep(0.02)
-    for _ in range(12):  # pressed again and again while the run winds down
-        os.killpg(run.pid, signal.SIGINT)
+    for i in range(12):  # pressed again and again while the run winds down, and a TERM among them
+        os.killpg(run.pid, signal.SIGTERM if i == 3 else signal.SIGINT)
         time.sleep(0.01)
     _, err = run.communicate(timeout=60)
     assert run.returncode == 130, err
-    assert "Traceback" not in err and err.strip().splitlines()[-1].endswith(" --resume"), err
+    lines = err.strip().splitlines()
+    hint = [x for x in lines if x.startswith("dgrasp: interrupted;") and x.endswith(" --resume")]
+    assert "Traceback" not in err and len(hint) == 1 and len(lines) <= 2, err  # and the later presses' note, once
     kept = journal.read_bytes().count(b"\n")
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "interrupted" and info["finished"] == kept < 60 and info["errored"] == 0
     assert len(pd.read_csv(out / "trials.csv")) == kept and not (out / "run.lock").exists()
+
+
+def test_a_run_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
+    """`dgrasp evaluate ... &` in a script starts with SIGINT ignored: a Ctrl-C meant for the foreground job must
+    not stop it."""
+    out = tmp_path / "run"
+    args = [*DGRASP, "evaluate", SMOKE, "--trials", "6", "--workers", "2", "--out", str(out)]
+    script = "trap '' INT; exec " + " ".join(shlex.quote(a) for a in args)  # as a shell starts `cmd &`
+    run = subprocess.Popen(["sh", "-c", script], env=quiet_env(), stderr=subprocess.PIPE, text=True)
+    journal = out / "trials.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not journal.exists() or not journal.read_bytes().count(b"\n")):
+        time.sleep(0.02)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 0, err
+    assert json.loads((out / "run.json").read_text())["finished"] == 6

@@ -122,3 +122,15 @@ def test_equal_values_are_found_in_linear_time():
     assert len(points) == 5000 and time.perf_counter() - start < 2.0
     with pytest.raises(SpecError, match=r"0\.05000 and 5e-2 are the same value"):
         grid.parse_axis("path.speed=" + ",".join([*values, "5e-2"]), [])
+
+
+def test_the_ceiling_holds_before_a_grid_completes_the_spec(tmp_path):
+    """A spec complete only with a grid key (random_urdf needs object.index) is refused by its grid's size before
+    any value of the grid is read to complete it."""
+    spec = tmp_path / "objects.yaml"
+    spec.write_text("name: objects\nobject:\n  shape: random_urdf\n")
+    indices = ",".join(str(i) for i in range(20_000))
+    start = time.perf_counter()
+    with pytest.raises(SpecError, match="20,000 × 2 = 40,000 settings"):
+        grid.load_for_grid(spec, [], [f"object.index={indices}", "seed=1,2"])
+    assert time.perf_counter() - start < 0.5
