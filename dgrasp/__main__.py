@@ -1,3 +1,3 @@
-from dgrasp.cli.app import app
+from dgrasp.cli.app import main
 
-app(prog_name="dgrasp")
+main()

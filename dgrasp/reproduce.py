@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dgrasp import jobs as runner
-from dgrasp.errors import InputError
+from dgrasp.errors import InputError, StorageError
 from dgrasp.render import pictures
 from dgrasp.report import plots
 from dgrasp.report import readme as report
@@ -348,5 +348,23 @@ def _figures_or_note(results: Path, workers: int) -> None:
         print(f"{exc}; {results / 'README.md'} not written", flush=True)
 
 
+def command(argv: list[str] | None = None) -> int:
+    """main() as a process: standard streams that cannot fail it, bad input as one line (exit 2), a failed disk as
+    one line (exit 1), Ctrl-C as 130."""
+    from dgrasp.cli.streams import guard_streams
+
+    guard_streams()
+    try:
+        return main(argv)
+    except (SpecError, InputError) as exc:
+        print(exc, file=sys.stderr, flush=True)
+        return 2
+    except StorageError as exc:
+        print(f"dgrasp: {exc}", file=sys.stderr, flush=True)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command())

@@ -101,3 +101,20 @@ def test_the_pictures_are_the_same_bytes_on_one_or_two_workers(tmp_path, monkeyp
     assert lines[1] == [f"{tmp_path / '1' / 'figures' / name} written" for name in ("scene.png", "objects.png")]
     for name in ("scene.png", "objects.png", "objects.pdf"):
         assert (tmp_path / "1" / "figures" / name).read_bytes() == (tmp_path / "2" / "figures" / name).read_bytes()
+
+
+def test_bad_input_to_reproduce_is_one_line_and_exit_2(tmp_path):
+    """reproduce runs outside the dgrasp command line: its refusals are one line all the same, never a traceback."""
+    import subprocess
+    import sys
+
+    results = tmp_path / "results"
+    results.write_text("a file where the results folder belongs\n")
+    done = subprocess.run(
+        [sys.executable, "-m", "dgrasp.reproduce", "--only", "paper", "--out", str(results), "--trials", "1"],
+        capture_output=True,
+        text=True,
+    )
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert str(results) in lines[0]

@@ -225,3 +225,18 @@ def render_cmd(
     """Re-run one trial and render it as an animated GIF (or MP4)."""
     args = commands.RenderArgs(spec, trial, out, fps, size, camera.value, cache, tuple(set_ or ()))
     raise typer.Exit(commands.render(args))
+
+
+def main() -> None:
+    """The `dgrasp` process: its standard streams made safe first (dgrasp.cli.streams), and its exit status kept
+    from a Ctrl-C that arrives once the command has ended."""
+    import signal
+    import sys
+
+    from dgrasp.cli.streams import guard_streams
+
+    guard_streams()
+    code = app(prog_name="dgrasp", standalone_mode=False)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    sys.exit(code)

@@ -96,9 +96,17 @@ def evaluate(a: EvaluateArgs) -> int:
         text = validate.dry_run_text(points, trials, out_dir, workers, len(prepared.records), prepared.notes)
         typer.echo(text)
         return 0
-    result = engine.run(batch)
+    with runner.interrupt_once():  # a Ctrl-C pressed again while the run ends still lets it say how to resume
+        result = engine.run(batch)
+        return _evaluated(result, out_dir)
+
+
+def _evaluated(result, out_dir: Path) -> int:
+    """What `evaluate` says of a finished (or interrupted) batch, and its exit status."""
+    from dgrasp.runs import batch as engine
+
     if result.interrupted:
-        typer.echo(f"interrupted; finished trials are kept. Resume with:\n  {result.resume_command}", err=True)
+        typer.echo(f"dgrasp: interrupted; the finished trials are kept; resume with: {result.resume_command}", err=True)
         return 130
     typer.echo(engine.summary_text(result.summary))
     refused = refused_text(out_dir / "trials.csv")

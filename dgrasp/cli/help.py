@@ -17,7 +17,6 @@ from typer._click import Context, HelpFormatter
 from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError  # typer 0.29 vendors click
 from typer.core import TyperCommand, TyperGroup
 
-from dgrasp.cli.streams import guard_streams
 from dgrasp.errors import InputError, StorageError, is_storage_error, one_line
 from dgrasp.spec import SpecError
 
@@ -105,8 +104,6 @@ class CommandLine(TyperGroup):
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         from dgrasp.jobs import sigterm_as_interrupt
 
-        if standalone_mode:  # a real process (a test's runner brings its own streams)
-            guard_streams()
         with sigterm_as_interrupt():
             code = self._run(args, prog_name, complete_var, **extra)
         if standalone_mode:

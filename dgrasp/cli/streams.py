@@ -67,7 +67,7 @@ class ForgivingStream(io.TextIOBase):
         if self._name == "stdout":
             try:
                 print(
-                    f"dgrasp: stdout failed ({exc.strerror}); the run goes on, its output is in the run folder",
+                    f"dgrasp: stdout failed ({exc.strerror}); what dgrasp prints is lost, the files it writes are not",
                     file=sys.stderr,
                     flush=True,
                 )
