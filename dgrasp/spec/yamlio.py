@@ -144,7 +144,8 @@ def _no_leading_zero(node: Any, source: str, key: str, seen: set[int], item: str
     if isinstance(node, ExplicitTag):
         tag = "!!" + node.removeprefix("tag:yaml.org,2002:") if node.startswith("tag:yaml.org,2002:") else node
         shown = tag if len(tag) <= 40 else tag[:37] + "..."
-        raise SpecError(source, key, f"{item}explicit YAML tag {shown}: a spec takes no tags (write the plain value)")
+        why = "a spec takes no tags (write the plain value; quote a string that starts with !)"
+        raise SpecError(source, key, f"{item}explicit YAML tag {shown}: {why}")
     if isinstance(node, LeadingZero):
         sign, digits = ("-" if node.startswith("-") else ""), node.lstrip("+-")
         octal = set(digits) <= set("01234567") and int(digits, 8) != int(digits)
