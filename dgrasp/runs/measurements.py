@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from dgrasp.files import atomic_write_csv, atomic_write_json
+from dgrasp.files import atomic_write_csv
 from dgrasp.jobs import rich_progress
 from dgrasp.runs.folders import RunFolder
 from dgrasp.spec import ExperimentSpec
 from dgrasp.tpose import checks, sweep
+from dgrasp.tpose.cache import write_table
 from dgrasp.trial import trace
 
 
@@ -37,8 +38,7 @@ def sweep_to_folder(
             raise UnusableTable(
                 f"{run.path / 'tpose.csv'}: not written: the measured table fails dgrasp's check ({exc})"
             ) from None
-        atomic_write_csv(run.path / "tpose.csv", frame)
-        atomic_write_json(run.path / "tpose.json", sweep.table_key(spec))
+        write_table(run.path / "tpose.csv", frame, sweep.table_key(spec))
     except BaseException as exc:
         why = str(exc) if isinstance(exc, UnusableTable) else repr(exc)
         run.finish("interrupted" if isinstance(exc, KeyboardInterrupt) else "failed", error=why)

@@ -81,10 +81,34 @@ def line_table(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> 
         except SpecError as exc:
             note(f"{path}: a corrupt cached t_pose table ({exc.message}); building it again")
     frame = sweep.run_sweep(spec, sweep.auto_ys(spec), workers=workers, progress=progress)
-    atomic_write_csv(path, frame)
-    atomic_write_json(path.with_suffix(".json"), key)
+    write_table(path, frame, key)
     atomic_write_text(path.with_suffix(".spec.yaml"), spec_to_yaml(spec))
     return load_table(path, key, spec.scene.table_y, sweep.auto_ys(spec))
+
+
+DIGEST = "csv_sha256"  # the key file's record of the table's bytes: a table edited after it was measured shows
+
+
+def write_table(path: Path, frame: pd.DataFrame, key: dict) -> None:
+    """Write a table (tpose.csv or plane-*.csv) and its key file (.json beside it) with the digest of its bytes."""
+    atomic_write_csv(path, frame)
+    atomic_write_json(path.with_suffix(".json"), {**key, DIGEST: _sha256(path)})
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def check_digest(path: Path) -> None:
+    """Raise SpecError if the key file beside `path` records a digest its bytes no longer have (a key file
+    without one, from an older dgrasp or written by hand, is taken as it is)."""
+    sidecar = path.with_suffix(".json")
+    try:
+        recorded = json.loads(sidecar.read_text()).get(DIGEST) if sidecar.is_file() else None
+    except (ValueError, OSError, UnicodeDecodeError, AttributeError):
+        return  # the key check names a damaged key file
+    if recorded is not None and recorded != _sha256(path):
+        raise SpecError(str(path), "planner.tpose_table", f"changed since it was measured ({DIGEST} in {sidecar.name})")
 
 
 def load_table(
@@ -101,6 +125,7 @@ def load_table(
         raise SpecError(str(path), "planner.tpose_table", "is a folder; expected a tpose.csv file")
     if not path.is_file():
         raise SpecError(str(path), "planner.tpose_table", "no such t_pose table file")
+    check_digest(path)
     table = _read_table(path, y_range, checks.max_t_pose(expected_key or {}), expected_y)
     if expected_key is not None:
         key = _read_key(path)
@@ -157,13 +182,13 @@ def plane(spec: ExperimentSpec, workers: int | None = 1, progress=None) -> TPose
         except SpecError as exc:
             note(f"{path}: a corrupt cached t_pose plane ({exc.message}); building it again")
     built = planes.build_plane(spec, workers, progress)
-    atomic_write_csv(path, planes.to_frame(built))
-    atomic_write_json(path.with_suffix(".json"), key)
+    write_table(path, planes.to_frame(built), key)
     return built
 
 
 def read_plane(path: Path, spec: ExperimentSpec) -> TPosePlane:
     """A plane-*.csv, checked against the grid of `spec` (dgrasp.tpose.checks.plane_grid). Raises SpecError."""
+    check_digest(path)
     try:
         return planes.from_frame(pd.read_csv(path), spec)
     except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:

@@ -250,3 +250,37 @@ def test_a_run_rebuilds_a_damaged_cached_table_as_it_was(tmp_path):
     wall = ["ik_time_wall"]
     pd.testing.assert_frame_equal(rebuilt.drop(columns=wall), good.drop(columns=wall), check_dtype=False)
     assert len(pd.read_csv(tmp_path / "run" / "trials.csv")) == 1
+
+
+def double_every_time(frame):
+    """Damage every check of a table's own passes: all times doubled, the offsets kept consistent."""
+    for column in ("t_pose_actual", "t_pose_estimate", "offset"):
+        frame[column] = frame[column] * 2
+
+
+def test_a_table_edited_after_it_was_measured_is_known_by_its_digest(own_cache, monkeypatch, capsys):
+    spec, good = smoke_table()
+    path = cache.line_path(spec)
+    cache.write_table(path, good, sweep.table_key(spec))  # as dgrasp writes it: with the digest of its bytes
+    assert cache.check_tables([spec]) == []
+    edited = good.copy()
+    double_every_time(edited)
+    checks.line_points(edited, spec.scene.table_y, expected_y=sweep.auto_ys(spec))  # the values alone look fine
+    edited.to_csv(path, index=False)
+    assert cache.check_tables([spec]) == [path]
+    monkeypatch.setattr(sweep, "run_sweep", lambda *args, **kwargs: good)
+    cache.line_table(spec)
+    err = capsys.readouterr().err
+    assert f"{path}: a corrupt cached t_pose table" in err and "changed since it was measured" in err
+    assert cache.check_tables([spec]) == []
+
+
+def test_a_named_table_edited_after_it_was_measured_is_refused(tmp_path):
+    spec, good = smoke_table()
+    path = tmp_path / "tpose.csv"
+    cache.write_table(path, good, sweep.table_key(spec))
+    double_every_time(good)
+    good.to_csv(path, index=False)
+    named = with_overrides(spec, [f"planner.tpose_table={path}"])
+    with pytest.raises(SpecError, match=r"tpose.csv: planner.tpose_table: changed since it was measured"):
+        cache.line_table(named)

@@ -1,5 +1,6 @@
 """The t_pose sweep and the tables the planner reads."""
 
+import hashlib
 import json
 
 import numpy as np
@@ -46,7 +47,9 @@ def test_sweep_writes_the_contract_columns(swept):
     assert (frame["offset"].abs() <= 0.01).all()
     assert np.allclose(frame["offset"], frame["t_pose_actual"] - frame["t_pose_estimate"])
     assert "t_pose actual" in result.output and "offset" in result.output
-    assert json.loads((out / "tpose.json").read_text()) == sweep.table_key(load_spec(TPOSE))
+    recorded = json.loads((out / "tpose.json").read_text())
+    assert recorded.pop(cache.DIGEST) == hashlib.sha256((out / "tpose.csv").read_bytes()).hexdigest()
+    assert recorded == sweep.table_key(load_spec(TPOSE))
 
 
 def test_a_rerun_gives_identical_values_except_wall_clock(swept, tmp_path):
