@@ -46,8 +46,8 @@ def _is_int(value) -> bool:
 
 
 class StorageError(Exception):
-    """A run stopped because its disk failed (full, over quota, read-only): one line saying what was kept and how
-    to go on (exit 1)."""
+    """A run stopped because what it stands on failed (its disk: full, over quota, read-only; or its Dask
+    scheduler): one line saying what was kept and how to go on (exit 1)."""
 
 
 def note(message: str) -> None:

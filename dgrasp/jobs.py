@@ -15,6 +15,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import CancelledError as FutureCancelled
 from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +26,11 @@ from dgrasp.errors import one_line
 
 DASK_CONNECT_S = 10.0  # how long a Dask client waits for its scheduler (s)
 STOP_CODES = (-signal.SIGTERM, -signal.SIGINT)  # a worker ended by these was stopped, not crashed
+
+
+class BackendLost(RuntimeError):
+    """The cluster running the jobs went away (its scheduler died, the connection was lost): the jobs still
+    pending have no result, which is not theirs to carry."""
 
 
 @dataclass(frozen=True)
@@ -240,6 +246,7 @@ def _dask(jobs: Sequence[Job], workers: int, timeout: float | None, scheduler: s
     except ImportError:
         raise RuntimeError('the dask backend needs the dask extra: pip install -e ".[dask]"') from None
     with contextlib.ExitStack() as stack:
+        stack.enter_context(_quiet_logger("distributed"))  # dgrasp reports what goes wrong, in one line
         if scheduler:
             client = stack.enter_context(Client(scheduler, timeout=DASK_CONNECT_S))
         else:
@@ -259,9 +266,29 @@ def _dask(jobs: Sequence[Job], workers: int, timeout: float | None, scheduler: s
             except (FutureTimeout, TimeoutError):
                 yield JobResult(job.key, None, _timeout_text(timeout), kind="wall_timeout")
             except Exception as exc:
+                if isinstance(exc, FutureCancelled) or client.status != "running":  # the cluster, not the job
+                    where = scheduler or "the local cluster"
+                    raise BackendLost(f"lost the Dask scheduler {where} mid-run ({one_line(exc)})") from None
                 yield JobResult(job.key, None, one_line(exc), repr(exc), kind="error")
             else:
                 yield JobResult(job.key, value, None, "", wall)
+
+
+@contextlib.contextmanager
+def _quiet_logger(name: str):
+    """While the block runs, logger `name` and its children say nothing below CRITICAL (distributed logs a lost
+    connection as a traceback on stderr)."""
+    import logging
+
+    names = [name, *(n for n in logging.root.manager.loggerDict if n.startswith(f"{name}."))]
+    levels = {n: logging.getLogger(n).level for n in names}  # its children may set their own levels
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for n, level in levels.items():
+            logging.getLogger(n).setLevel(level)
 
 
 @dataclass

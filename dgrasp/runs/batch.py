@@ -311,6 +311,8 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
                     )
         except KeyboardInterrupt:
             interrupted = True
+        except runner.BackendLost as exc:
+            storage = exc
         except OSError as exc:
             if not is_storage_error(exc):
                 raise
@@ -321,7 +323,8 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
 
 def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float, interrupted: bool, storage):
     """End a run: the tables from the journal (the truth: a signal between a journal append and its table update
-    must not drop a trial), run.json's status and counts, and the result; a full disk raises StorageError."""
+    must not drop a trial), run.json's status and counts, and the result; a full disk or a lost cluster (`storage`)
+    raises StorageError."""
     records = journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records
     tables.records = list(records)
     try:
@@ -336,16 +339,21 @@ def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float
     result.wall_s = time.perf_counter() - start
     errored = int(frame["failure_reason"].isin(ERRORED).sum()) if len(frame) else 0
     counts = {"finished": len(frame), "errored": errored}
-    if storage is not None:
-        where = storage.filename or out_dir
+    if storage is not None:  # the disk or the cluster failed the run: say what is kept and how to go on
+        if isinstance(storage, runner.BackendLost):
+            error, why, fix = f"backend: {storage}", str(storage), "Start the scheduler again"
+        else:
+            where = storage.filename or out_dir
+            error, why = f"storage: {where}: {storage.strerror}", f"{where}: {storage.strerror}"
+            fix = STORAGE_FIX.get(storage.errno, "Fix the disk")
         try:
-            run.finish("failed", **counts, error=f"storage: {where}: {storage.strerror}")
+            run.finish("failed", **counts, error=error)
             unsaid = ""
         except OSError:
             unsaid = " (run.json could not be updated)"
         raise StorageError(
-            f"{where}: {storage.strerror}; the {len(frame)} finished trials are kept in {out_dir / journal.NAME}"
-            f"{unsaid}. {STORAGE_FIX.get(storage.errno, 'Fix the disk')}, then resume with: {result.resume_command}"
+            f"{why}; the {len(frame)} finished trials are kept in {out_dir / journal.NAME}{unsaid}. "
+            f"{fix}, then resume with: {result.resume_command}"
         )
     if interrupted:
         run.finish("interrupted", **counts)

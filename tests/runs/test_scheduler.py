@@ -1,6 +1,7 @@
 """--scheduler: a peer that accepts TCP but is not a Dask scheduler is refused in seconds, before anything is
 written; a real scheduler passes. Every peer is a real process (tests/runs/peers.py)."""
 
+import json
 import subprocess
 import sys
 import time
@@ -79,3 +80,39 @@ def _worker_address(worker: subprocess.Popen) -> str:
         if "Start worker at:" in line:
             return line.split("Start worker at:")[1].strip()
     raise AssertionError("the worker did not start")
+
+
+@pytest.mark.sim
+def test_a_scheduler_lost_mid_run_ends_it_failed_and_resume_runs_the_rest(tmp_path):
+    """The scheduler dies while trials run: the trials it owed are no results (never journalled as errors), the
+    run ends failed with one line and the resume command, and --resume on a new scheduler runs exactly the rest."""
+    out, trials = tmp_path / "run", 24
+    with peer("scheduler") as address:
+        worker = subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1", "--nthreads", "1"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            args = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", str(trials), "--out", str(out)]
+            run = subprocess.Popen(
+                [*args, "--backend", "dask", "--scheduler", address], stderr=subprocess.PIPE, text=True
+            )
+            journal = out / "trials.jsonl"
+            deadline = time.time() + 120
+            while time.time() < deadline and (not journal.exists() or journal.read_bytes().count(b"\n") < 2):
+                time.sleep(0.05)
+        finally:
+            worker.kill()
+            worker.wait()
+    _, err = run.communicate(timeout=120)  # the scheduler was killed on leaving the block
+    lines = err.strip().splitlines()
+    assert run.returncode == 1 and "Traceback" not in err, err
+    assert "lost the Dask scheduler" in lines[-1] and lines[-1].endswith(" --resume"), err
+    records = [json.loads(x) for x in journal.read_text().splitlines()]
+    assert 2 <= len(records) < trials and not any(r["row"]["failure_reason"] == "error" for r in records)
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and info["error"].startswith("backend: ") and info["finished"] == len(records)
+    resumed = subprocess.run([*args, "--workers", "2", "--resume"], capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert sorted(json.loads(x)["trial"] for x in journal.read_text().splitlines()) == list(range(trials))
