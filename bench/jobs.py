@@ -20,7 +20,7 @@ def trial_rss(spec_json: str, trial: int) -> tuple[int, int, bool]:
     return os.getpid(), rss_bytes(), result.success
 
 
-def stand_in_trial(spec_json: str, trial: int) -> dict:
+def stand_in_trial(spec_json: str, trial: int, example: bool | None = None) -> dict:
     """A trial job that runs no simulation: a recorded trial row of `spec_json` at once, so a batch's own
     bookkeeping (journal, tables, summary) is all that is timed."""
     from dgrasp.failures import Failure

@@ -56,6 +56,7 @@ REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
 STORAGE_FIX = {errno.ENOSPC: "Make room", errno.EDQUOT: "Make room", errno.EFBIG: "Raise the file-size limit"}
 REFRESH_SHARE = 0.05  # and at most this share of the run's time: the next rewrite waits 1/share × the last one
 EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
+EXAMPLE_SETTINGS = 100  # the settings (first in grid order) that record one; a larger grid's others record none
 JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
 ERRORED = frozenset(f.value for f in JOB_FAILURES.values())  # reasons that mean dgrasp failed, not the grasp
 
@@ -89,10 +90,12 @@ def _reach_job(*spec_jsons: str) -> list[tuple[bool, str]]:
     return path_reaches([ExperimentSpec.model_validate_json(s) for s in spec_jsons])
 
 
-def _trial_job(spec_json: str, trial: int) -> dict:
+def _trial_job(spec_json: str, trial: int, example: bool | None = None) -> dict:
+    """One trial in a worker: its row, and its geometry if `example` (default: trial EXAMPLE_TRIAL)."""
     from dgrasp.trial.run import run_trial
 
-    result = run_trial(ExperimentSpec.model_validate_json(spec_json), trial, example=trial == EXAMPLE_TRIAL)
+    example = trial == EXAMPLE_TRIAL if example is None else example
+    result = run_trial(ExperimentSpec.model_validate_json(spec_json), trial, example=example)
     return {"row": result.row(), "example": result.example}
 
 
@@ -128,12 +131,13 @@ def run_batch(
     cache.prepare_tables([p.spec for p in points], workers)
     done = done or set()
     jobs, where = [], {}
-    for point in points:
+    for index, point in enumerate(points):
         spec_json = point.spec.model_dump_json()
+        no_example = () if index < EXAMPLE_SETTINGS else (False,)  # a big grid's geometry would outweigh its rows
         for trial in range(trials):
             key = f"{point.config_hash}:{trial}"
             if key not in done:
-                jobs.append(runner.Job(key, _trial_job, (spec_json, trial)))
+                jobs.append(runner.Job(key, _trial_job, (spec_json, trial, *no_example)))
                 where[key] = (point, trial)
     timeout = timeout or max(60.0, 5 * max(p.spec.sim.max_sim_s for p in points))
     records = []
@@ -240,14 +244,23 @@ def run(batch: Batch) -> EvalResult:
     cache.prepare_tables([p.spec for p in points], opts.workers)
     with runner.interrupt_once() as interrupts:  # from here on, a second Ctrl-C never cuts an ending short
         try:
-            with locked_run(out_dir, opts.argv):
+            with locked_run(out_dir, opts.argv) as lock:
                 configs = {p.config_hash for p in points}
                 prepared = journal.prepare(out_dir, configs, opts.trials, opts.resume, opts.force)
                 for text in prepared.notes:
                     note(text)
-                return _run_locked(batch.spec, points, out_dir, opts, prepared.records, interrupts)
+                return _run_locked(batch.spec, points, out_dir, opts, prepared.records, interrupts, lock)
         except KeyboardInterrupt:  # before the first trial could start: the folder's trials are as they were
             return EvalResult(pd.DataFrame(), pd.DataFrame(), True, resume_command(opts))
+
+
+class FolderMoved(Exception):
+    """The run's folder was moved or removed while it ran: nothing more is written at its old path."""
+
+    def __init__(self, old: Path, where: Path | None):
+        self.where = where
+        now = f"moved to {where}" if where is not None else "removed"
+        super().__init__(f"{old}: the run folder was {now} while the run wrote to it")
 
 
 @dataclass
@@ -260,6 +273,7 @@ class _Tables:
     out_dir: Path
     records: list[dict]
     new: list[dict] = field(default_factory=list)
+    lock: object = None  # the run's RunLock: no rewrite once its folder is not at out_dir
     _next: float = 0.0  # perf_counter time before which no rewrite starts
 
     def add(self, record: dict) -> None:
@@ -271,6 +285,8 @@ class _Tables:
         start = time.perf_counter()
         if not force and start < self._next:
             return None
+        if self.lock is not None and not self.lock.held():
+            raise FolderMoved(self.out_dir, self.lock.moved_to())
         frame = trials_frame(self.records, self.points)
         summary = summary_frame(frame, self.points)
         atomic_write_csv(self.out_dir / "trials.csv", frame)
@@ -281,7 +297,7 @@ class _Tables:
         return frame, summary
 
 
-def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[dict], interrupts) -> EvalResult:
+def _run_locked(spec, points, out_dir: Path, opts, previous: list[dict], interrupts, lock) -> EvalResult:
     start = time.perf_counter()
     resolved = with_overrides(spec, [f"evaluate.trials={opts.trials}"], source="--trials")
     run = RunFolder(out_dir, "evaluate", resolved, argv=list(opts.argv)).start()
@@ -290,7 +306,7 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
     run.info.update(settings=[p.config_hash for p in points], resumed=len(previous), trials_schema=TRIALS_SCHEMA)
     if opts.tier is not None:
         run.info.update(tier=opts.tier)
-    tables = _Tables(points, out_dir, list(previous))
+    tables = _Tables(points, out_dir, list(previous), lock=lock)
     done = {f"{r['config']}:{r['trial']}" for r in previous}
     interrupted, storage = False, None
     with _pybullet_log(out_dir):
@@ -311,7 +327,7 @@ def _run_locked(spec, points, out_dir: Path, opts: BatchOptions, previous: list[
                     )
         except KeyboardInterrupt:
             interrupted = True
-        except runner.BackendLost as exc:
+        except (runner.BackendLost, FolderMoved) as exc:
             storage = exc
         except OSError as exc:
             if not is_storage_error(exc):
@@ -325,6 +341,13 @@ def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float
     """End a run: the tables from the journal (the truth: a signal between a journal append and its table update
     must not drop a trial), run.json's status and counts, and the result; a full disk or a lost cluster (`storage`)
     raises StorageError."""
+    if storage is None and tables.lock is not None and not tables.lock.held():  # moved after the last rewrite
+        storage = FolderMoved(out_dir, tables.lock.moved_to())
+    if isinstance(storage, FolderMoved):  # the run ends where its folder is now, never in the one at its old path
+        if storage.where is None:
+            raise StorageError(f"{storage}; its finished trials went with it")
+        out_dir = run.path = tables.out_dir = storage.where
+        tables.lock = None
     records = journal.scan(out_dir / journal.NAME, {p.config_hash for p in points}, opts.trials).records
     tables.records = list(records)
     try:
@@ -342,6 +365,9 @@ def _finish(run, tables, points, out_dir: Path, opts: BatchOptions, start: float
     if storage is not None:  # the disk or the cluster failed the run: say what is kept and how to go on
         if isinstance(storage, runner.BackendLost):
             error, why, fix = f"backend: {storage}", str(storage), "Start the scheduler again"
+        elif isinstance(storage, FolderMoved):
+            error, why, fix = f"moved: {storage}", str(storage), "Resume it where it is now"
+            result.resume_command = resume_command(opts, out_dir)
         else:
             where = storage.filename or out_dir
             error, why = f"storage: {where}: {storage.strerror}", f"{where}: {storage.strerror}"
@@ -373,10 +399,13 @@ def _result(frame, summary, new: list[dict], interrupted: bool, opts: BatchOptio
     return EvalResult(frame, summary, interrupted, resume_command(opts), 0.0, len(new), len(errored), first)
 
 
-def resume_command(opts: BatchOptions) -> str:
+def resume_command(opts: BatchOptions, out: Path | None = None) -> str:
     """The command line that resumes this batch: its own, without --force, with --resume (`python -m dgrasp`
-    with this interpreter's path)."""
+    with this interpreter's path), and with `--out out` when the folder is elsewhere now."""
     argv = [a for a in opts.argv if a != "--force"]
+    if out is not None:
+        argv = [a for i, a in enumerate(argv) if a != "--out" and (i == 0 or argv[i - 1] != "--out")]
+        argv += ["--out", str(out)]
     if argv and Path(argv[0]).name == "__main__.py":
         argv = [sys.executable, "-m", "dgrasp", *argv[1:]]
     command = " ".join(shlex.quote(a) for a in argv)

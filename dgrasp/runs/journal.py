@@ -291,7 +291,7 @@ class Journal:
         self._keys: set[tuple[str, int]] = set()
 
     def open(self) -> Journal:
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        self._fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o666)
         self._scanned, self._keys = 0, set()
         return self
 
@@ -316,13 +316,17 @@ class Journal:
         return True
 
     def _catch_up(self) -> None:
-        """Read the keys of every whole line written since the last look (by this process or another)."""
+        """Read the keys of every whole line written since the last look (by this process or another), from the
+        file this writer appends to (wherever its folder is now)."""
         size = os.fstat(self._fd).st_size
         if size <= self._scanned:
             return
-        with open(self.path, "rb") as fh:
-            fh.seek(self._scanned)
-            data = fh.read(size - self._scanned)
+        data = b""
+        while len(data) < size - self._scanned:
+            chunk = os.pread(self._fd, size - self._scanned - len(data), self._scanned + len(data))
+            if not chunk:
+                break
+            data += chunk
         end = data.rfind(b"\n") + 1
         for raw in data[:end].split(b"\n"):
             with contextlib.suppress(ValueError, TypeError, KeyError, RecursionError):

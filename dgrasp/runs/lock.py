@@ -139,13 +139,25 @@ class RunLock:
         removed or replaced under the run)."""
         return self._fd is not None and _same_file(self._fd, self.folder)
 
+    def moved_to(self) -> Path | None:
+        """Where the held folder is now if it was moved (renamed) under the run, else None (in place, removed, or a
+        system that cannot say)."""
+        if self._fd is None or self.held():
+            return None
+        try:
+            now = os.readlink(f"/proc/self/fd/{self._fd}")
+        except OSError:
+            return None
+        return None if now.endswith(" (deleted)") else Path(now)
+
     def release(self) -> None:
         if self._fd is None:
             return
-        try:
-            holder = Holder.parse(_read(self.path))
-            if holder is not None and holder.pid == os.getpid() and self.held():
-                self.path.unlink(missing_ok=True)
+        try:  # through the folder's own descriptor: the right run.lock wherever the folder is now
+            holder = Holder.parse(_read(LOCK_NAME, self._fd))
+            if holder is not None and holder.pid == os.getpid():
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(LOCK_NAME, dir_fd=self._fd)
         finally:
             os.close(self._fd)
             self._fd = None
@@ -212,13 +224,18 @@ def _make_dirs(folder: Path) -> list[Path]:
     return created
 
 
-def _read(path: Path) -> str:
-    """run.lock's text ('' when absent or unreadable; at most 4 KiB)."""
+def _read(path: Path | str, dir_fd: int | None = None) -> str:
+    """run.lock's text ('' when absent or unreadable; at most 4 KiB), its path relative to `dir_fd` if given."""
     try:
-        with open(path, "rb") as fh:
-            return fh.read(4096).decode("utf-8", "replace")
+        fd = os.open(path, os.O_RDONLY, dir_fd=dir_fd)
     except OSError:
         return ""
+    try:
+        return os.read(fd, 4096).decode("utf-8", "replace")
+    except OSError:
+        return ""
+    finally:
+        os.close(fd)
 
 
 def _write_holder(path: Path, holder: Holder) -> None:

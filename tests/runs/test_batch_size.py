@@ -107,3 +107,22 @@ def test_table_rewrites_never_take_more_than_their_share(tmp_path, monkeypatch):
     spent = rewrites * 0.5
     assert spent <= batch.REFRESH_SHARE * clock["now"] + 0.5  # the first rewrite is free to come at once
     assert rewrites >= 2  # and the tables still move
+
+
+def stand_in(spec_json, trial, example=None):
+    """A trial job that says whether it was asked for its geometry (module level: jobs are pickled)."""
+    example = trial == batch.EXAMPLE_TRIAL if example is None else example
+    row = {"trial": trial, "success": True, "failure_reason": ""}
+    return {"row": row, "example": [[0.0, 0.0, 0.0, 0.0, True]] if example else None}
+
+
+def test_only_the_first_settings_of_a_big_grid_record_their_geometry(monkeypatch):
+    monkeypatch.setattr(batch, "_trial_job", stand_in)
+    monkeypatch.setattr(batch.cache, "prepare_tables", lambda specs, workers=None: None)
+    n = batch.EXAMPLE_SETTINGS + 3
+    points = [GridPoint(NOISY, {"seed": i}) for i in range(n)]
+    for i, p in enumerate(points):  # points of one spec share a config hash: give each its own (a cached property)
+        p.__dict__["config_hash"] = f"{i:012d}"
+    records = batch.run_batch(points, 2, workers=1)
+    with_example = {(r["config"], r["trial"]) for r in records if r.get("example")}
+    assert with_example == {(p.config_hash, 0) for p in points[: batch.EXAMPLE_SETTINGS]}

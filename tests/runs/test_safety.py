@@ -484,3 +484,36 @@ def test_a_run_started_with_sigint_ignored_keeps_ignoring_it(tmp_path):
     _, err = run.communicate(timeout=120)
     assert run.returncode == 0, err
     assert json.loads((out / "run.json").read_text())["finished"] == 6
+
+
+def test_a_run_folder_moved_under_a_live_run_is_followed_never_written_at_its_old_path(tmp_path):
+    """`mv L L.old` while a run writes L, then a second run into a new L: the first ends failed in L.old (its
+    journal, tables and run.json there, its run.lock gone, the command that resumes it there), the second's folder
+    holds only the second's trials."""
+    first, moved, trials = tmp_path / "L", tmp_path / "L.old", 40
+
+    def evaluate(n, out):
+        return [*DGRASP, "evaluate", SMOKE, "--trials", str(n), "--workers", "1", "--out", str(out)]
+
+    run = subprocess.Popen(evaluate(trials, first), env=quiet_env(), stderr=subprocess.PIPE, text=True)
+    journal, deadline = first / "trials.jsonl", time.time() + 120
+    while time.time() < deadline and (not journal.exists() or journal.read_bytes().count(b"\n") < 2):
+        time.sleep(0.02)
+    first.rename(moved)
+    second = subprocess.run(evaluate(2, first), env=quiet_env(), capture_output=True, text=True)
+    _, err = run.communicate(timeout=120)
+    assert second.returncode == 0, second.stderr
+    assert (
+        len(pd.read_csv(first / "trials.csv")) == 2 and json.loads((first / "run.json").read_text())["pid"] != run.pid
+    )
+    lines = err.strip().splitlines()
+    assert run.returncode == 1 and len(lines) == 1 and f"moved to {moved}" in lines[0], err
+    kept = (moved / "trials.jsonl").read_bytes().count(b"\n")
+    info = json.loads((moved / "run.json").read_text())
+    assert info["status"] == "failed" and info["error"].startswith("moved: ") and info["finished"] == kept
+    assert len(pd.read_csv(moved / "trials.csv")) == kept and not (moved / "run.lock").exists()
+    resumed = subprocess.run(shlex.split(lines[0].split("resume with: ")[1]), capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert sorted(json.loads(x)["trial"] for x in (moved / "trials.jsonl").read_text().splitlines()) == list(
+        range(trials)
+    )
