@@ -17,7 +17,7 @@ import shlex
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -25,9 +25,9 @@ import pandas as pd
 from dgrasp import jobs as runner
 from dgrasp.errors import StorageError, is_storage_error, note
 from dgrasp.failures import Failure
-from dgrasp.files import atomic_write_csv
 from dgrasp.runs import journal, preflight
 from dgrasp.runs.folders import RunFolder, locked_run
+from dgrasp.runs.live_tables import FolderMoved, LiveTables
 from dgrasp.runs.lock import check_free
 from dgrasp.runs.tables import examples_frame, summary_frame, summary_text, trials_frame, wilson_interval
 from dgrasp.spec import ExperimentSpec, SpecError, sections_json, with_overrides
@@ -52,9 +52,7 @@ __all__ = [
     "wilson_interval",
 ]
 
-REFRESH_S = 2.0  # rewrite the CSVs at most this often while running (s)
 STORAGE_FIX = {errno.ENOSPC: "Make room", errno.EDQUOT: "Make room", errno.EFBIG: "Raise the file-size limit"}
-REFRESH_SHARE = 0.05  # and at most this share of the run's time: the next rewrite waits 1/share × the last one
 EXAMPLE_TRIAL = 0  # the trial of each setting whose geometry goes to examples.csv
 EXAMPLE_SETTINGS = 100  # the settings (first in grid order) that record one; a larger grid's others record none
 JOB_FAILURES = {"crash": Failure.CRASH, "wall_timeout": Failure.WALL_TIMEOUT, "error": Failure.ERROR}
@@ -254,49 +252,6 @@ def run(batch: Batch) -> EvalResult:
             return EvalResult(pd.DataFrame(), pd.DataFrame(), True, resume_command(opts))
 
 
-class FolderMoved(Exception):
-    """The run's folder was moved or removed while it ran: nothing more is written at its old path."""
-
-    def __init__(self, old: Path, where: Path | None):
-        self.where = where
-        now = f"moved to {where}" if where is not None else "removed"
-        super().__init__(f"{old}: the run folder was {now} while the run wrote to it")
-
-
-@dataclass
-class _Tables:
-    """The records of a run and the CSVs written from them while it runs: at most every REFRESH_S, and never more
-    than REFRESH_SHARE of the time (a rewrite that took d seconds waits d / REFRESH_SHARE for the next), so the
-    cost of keeping the tables current does not grow with their size."""
-
-    points: Sequence[GridPoint]
-    out_dir: Path
-    records: list[dict]
-    new: list[dict] = field(default_factory=list)
-    lock: object = None  # the run's RunLock: no rewrite once its folder is not at out_dir
-    _next: float = 0.0  # perf_counter time before which no rewrite starts
-
-    def add(self, record: dict) -> None:
-        self.records.append(record)
-        self.new.append(record)
-        self.refresh()
-
-    def refresh(self, force: bool = False) -> tuple[pd.DataFrame, pd.DataFrame] | None:
-        start = time.perf_counter()
-        if not force and start < self._next:
-            return None
-        if self.lock is not None and not self.lock.held():
-            raise FolderMoved(self.out_dir, self.lock.moved_to())
-        frame = trials_frame(self.records, self.points)
-        summary = summary_frame(frame, self.points)
-        atomic_write_csv(self.out_dir / "trials.csv", frame)
-        atomic_write_csv(self.out_dir / "summary.csv", summary)
-        atomic_write_csv(self.out_dir / "examples.csv", examples_frame(self.records, self.points))
-        end = time.perf_counter()
-        self._next = end + max(REFRESH_S, (end - start) / REFRESH_SHARE)
-        return frame, summary
-
-
 def _run_locked(spec, points, out_dir: Path, opts, previous: list[dict], interrupts, lock) -> EvalResult:
     start = time.perf_counter()
     resolved = with_overrides(spec, [f"evaluate.trials={opts.trials}"], source="--trials")
@@ -306,7 +261,7 @@ def _run_locked(spec, points, out_dir: Path, opts, previous: list[dict], interru
     run.info.update(settings=[p.config_hash for p in points], resumed=len(previous), trials_schema=TRIALS_SCHEMA)
     if opts.tier is not None:
         run.info.update(tier=opts.tier)
-    tables = _Tables(points, out_dir, list(previous), lock=lock)
+    tables = LiveTables(points, out_dir, list(previous), lock=lock)
     done = {f"{r['config']}:{r['trial']}" for r in previous}
     interrupted, storage = False, None
     with _pybullet_log(out_dir):

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 
 from dgrasp.predict import configure
-from dgrasp.runs import batch, tables
+from dgrasp.runs import batch, live_tables, tables
 from dgrasp.spec import load_spec
 from dgrasp.spec.grid import GridPoint, grid_points
 from tests.conftest import EXPERIMENTS
@@ -88,24 +88,24 @@ def test_the_summary_is_one_pass_and_the_same_numbers():
 
 def test_table_rewrites_never_take_more_than_their_share(tmp_path, monkeypatch):
     clock = {"now": 0.0}
-    monkeypatch.setattr(batch.time, "perf_counter", lambda: clock["now"])
+    monkeypatch.setattr(live_tables.time, "perf_counter", lambda: clock["now"])
     writes = []
 
     def slow_write(path, frame):  # every rewrite takes 0.5 s of the clock
         clock["now"] += 0.5 / 3
         writes.append(clock["now"])
 
-    monkeypatch.setattr(batch, "atomic_write_csv", slow_write)
-    monkeypatch.setattr(batch, "trials_frame", lambda records, points: pd.DataFrame())
-    monkeypatch.setattr(batch, "summary_frame", lambda frame, points: pd.DataFrame())
-    monkeypatch.setattr(batch, "examples_frame", lambda records, points: pd.DataFrame())
-    t = batch._Tables([], tmp_path, [])
+    monkeypatch.setattr(live_tables, "atomic_write_csv", slow_write)
+    monkeypatch.setattr(live_tables, "trials_frame", lambda records, points: pd.DataFrame())
+    monkeypatch.setattr(live_tables, "summary_frame", lambda frame, points: pd.DataFrame())
+    monkeypatch.setattr(live_tables, "examples_frame", lambda records, points: pd.DataFrame())
+    t = live_tables.LiveTables([], tmp_path, [])
     for _ in range(2000):  # a record every 10 ms for 20 s
         clock["now"] += 0.01
         t.add({})
     rewrites = len(writes) // 3
     spent = rewrites * 0.5
-    assert spent <= batch.REFRESH_SHARE * clock["now"] + 0.5  # the first rewrite is free to come at once
+    assert spent <= live_tables.REFRESH_SHARE * clock["now"] + 0.5  # the first rewrite is free to come at once
     assert rewrites >= 2  # and the tables still move
 
 
