@@ -1,19 +1,30 @@
-"""Specs and values a hostile user types, through the real command line (a subprocess each): one line naming the
-file and the key, exit 2, nothing written."""
+"""Specs and values a hostile user types, through the command line (in this process, from the folder a user would
+type them in; these are refusals before any process or file matters): one line naming the file and the key,
+exit 2, nothing written."""
 
-import subprocess
-import sys
+import contextlib
+from dataclasses import dataclass
 
 import pytest
+from typer.testing import CliRunner
 
+from dgrasp.cli.app import app
 from tests.conftest import EXPERIMENTS
 
-DGRASP = [sys.executable, "-m", "dgrasp"]
 SMOKE = str(EXPERIMENTS / "smoke.yaml")
 
 
+@dataclass(frozen=True)
+class Ran:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
 def run(*args, cwd):
-    return subprocess.run([*DGRASP, *args], capture_output=True, text=True, cwd=cwd, timeout=60)
+    with contextlib.chdir(cwd):
+        result = CliRunner().invoke(app, [str(a) for a in args])
+    return Ran(result.exit_code, result.stdout, result.stderr)
 
 
 def assert_refused(result, *fragments):
@@ -58,6 +69,7 @@ def test_a_key_given_by_grid_and_set_is_refused(tmp_path, grid, sets, key):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.sim  # the dry run checks the path's reach
 def test_a_grid_key_the_spec_needs_completes_it(tmp_path):
     """object.shape random_urdf needs object.index: a grid over object.index gives it (no --set placeholder)."""
     args = [

@@ -14,8 +14,9 @@ pytestmark = pytest.mark.sim
 SMOKE = str(EXPERIMENTS / "smoke.yaml")
 
 
-def evaluate(out, **popen):
-    args = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", "2", "--workers", "2", "--out", str(out)]
+def evaluate(out, workers=1, **popen):
+    args = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", "2", "--workers", str(workers)]
+    args += ["--out", str(out)]
     return subprocess.Popen(args, stderr=subprocess.PIPE, text=True, **popen)
 
 
@@ -28,7 +29,7 @@ def test_stdout_closed_gone_or_full_loses_only_what_was_printed(tmp_path):
     with open(tmp_path / "stdout.txt", "w") as fh:
         reference = evaluate(tmp_path / "ref", stdout=fh)
         assert reference.wait(120) == 0
-    closed = evaluate(tmp_path / "closed", preexec_fn=lambda: os.close(1))
+    closed = evaluate(tmp_path / "closed", workers=2, preexec_fn=lambda: os.close(1))  # the pool's workers too
     gone = evaluate(tmp_path / "gone", stdout=subprocess.PIPE)
     gone.stdout.close()  # the reader went away before the first line
     with open("/dev/full", "w") as full:

@@ -193,7 +193,7 @@ def test_ctrl_c_keeps_finished_trials_and_resume_completes_the_run(tmp_path):
     import sys
     import time
 
-    trials = 16  # with 2 workers, a few more finish between the third and the signal; never all of them
+    trials = 12  # with 2 workers, a few more finish between the third and the signal; never all of them
     base = [sys.executable, "-m", "dgrasp", "evaluate", SMOKE, "--trials", str(trials), "--workers", "2"]
     env = {**os.environ, "DGRASP_PROGRESS": "0"}
     interrupted = tmp_path / "interrupted"

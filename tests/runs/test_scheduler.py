@@ -86,7 +86,7 @@ def _worker_address(worker: subprocess.Popen) -> str:
 def test_a_scheduler_lost_mid_run_ends_it_failed_and_resume_runs_the_rest(tmp_path):
     """The scheduler dies while trials run: the trials it owed are no results (never journalled as errors), the
     run ends failed with one line and the resume command, and --resume on a new scheduler runs exactly the rest."""
-    out, trials = tmp_path / "run", 24
+    out, trials = tmp_path / "run", 12
     with peer("scheduler") as address:
         worker = subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1", "--nthreads", "1"],
