@@ -55,7 +55,18 @@ def note(message: str) -> None:
     print(f"dgrasp: {message}", file=sys.stderr, flush=True)
 
 
+def _lines(exc: BaseException) -> list[str]:
+    return [line.strip() for line in str(exc).splitlines() if line.strip()]
+
+
+def first_line(exc: BaseException) -> str:
+    """The exception's first non-empty line, stripped (a library's message may go on with a dump of its input),
+    or its type's name when it has none."""
+    lines = _lines(exc)
+    return lines[0] if lines else type(exc).__name__
+
+
 def one_line(exc: BaseException) -> str:
     """`Type: first line of the message` (the reason run.json records for a failure)."""
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+    lines = _lines(exc)
+    return f"{type(exc).__name__}: {lines[0]}" if lines else type(exc).__name__

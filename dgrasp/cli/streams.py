@@ -13,7 +13,9 @@ import io
 import os
 import sys
 
-LOST = frozenset({errno.EPIPE, errno.EBADF, errno.ENOSPC, errno.EIO, errno.EDQUOT, errno.EFBIG})
+from dgrasp.errors import STORAGE_ERRNOS
+
+LOST = STORAGE_ERRNOS | {errno.EPIPE, errno.EBADF}  # a write that fails for these is lost, not a bug
 
 
 def guard_streams() -> None:

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+from dgrasp.errors import first_line
+
 RANGE_MARGIN = 0.01  # rad: a trajectory keeps this inside each joint's range (the measured joints lead it by ~0.01)
 STATE_MARGIN = 1e-4  # a start velocity or acceleration is clipped this fraction inside its limit (see `plan`)
 RUCKIG_ERRORS = (ruckig.RuckigError,)  # ruckig's own failure (it derives from Exception, not RuntimeError)
@@ -115,7 +117,7 @@ def plan(start: JointState, target: JointState, limits: Limits, minimum_duration
     try:
         result = ruckig.Ruckig(n).calculate(inp, trajectory)
     except (*RUCKIG_ERRORS, RuntimeError, ValueError) as exc:
-        return OTGResult(None, time.perf_counter() - t0, f"ruckig: {_first_line(exc)}", error=True)
+        return OTGResult(None, time.perf_counter() - t0, f"ruckig: {first_line(exc)}", error=True)
     wall = time.perf_counter() - t0
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         return OTGResult(None, wall, f"ruckig: {result.name}", error=True)
@@ -123,12 +125,6 @@ def plan(start: JointState, target: JointState, limits: Limits, minimum_duration
     if joint is not None:
         return OTGResult(None, wall, f"ruckig: joint {joint + 1} would leave its range")
     return OTGResult(OnlineTrajectory(trajectory, start, target), wall)
-
-
-def _first_line(exc: Exception) -> str:
-    """The exception's message without ruckig's dump of the whole input (its first non-empty line)."""
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
-    return lines[0] if lines else type(exc).__name__
 
 
 def _leaves_range(trajectory: ruckig.Trajectory, limits: Limits) -> int | None:

@@ -129,9 +129,7 @@ class RunLock:
             holder = Holder.parse(_read(self.path))
             if holder is not None and holder.pid != os.getpid() and holder.alive() is not False:
                 os.close(fd)
-                raise LockError(
-                    f"{self.folder}: in use by another dgrasp run ({holder.describe()}); wait for it"
-                ) from None
+                raise _held(self.folder) from None
         return fd
 
     def held(self) -> bool:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from dgrasp.errors import note
+from dgrasp.errors import first_line, note
 from dgrasp.files import atomic_write_csv, atomic_write_json, atomic_write_text, writable_parent
 from dgrasp.spec import ExperimentSpec, SpecError, load_spec, spec_to_yaml
 from dgrasp.tpose import checks, sweep
@@ -145,10 +145,18 @@ def _read_table(path: Path, y_range: Sequence[float], max_t: float, expected_y: 
     try:
         frame = pd.read_csv(path)
         y, t = checks.line_points(frame, y_range, max_t, expected_y)
-    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
-        why = str(exc).splitlines()[0] if isinstance(exc, ValueError) and str(exc) else type(exc).__name__
-        raise SpecError(str(path), "planner.tpose_table", f"not a usable tpose.csv ({why})") from None
+    except UNREADABLE as exc:
+        raise _unusable(path, "tpose.csv", exc) from None
     return TPoseTable.from_points(y, t)
+
+
+UNREADABLE = (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError)  # a table file that is no table
+
+
+def _unusable(path: Path, what: str, exc: Exception) -> SpecError:
+    """The refusal of a table file that cannot be read or fails its check (`what`: tpose.csv, t_pose plane)."""
+    why = first_line(exc) if isinstance(exc, ValueError) else type(exc).__name__
+    return SpecError(str(path), "planner.tpose_table", f"not a usable {what} ({why})")
 
 
 def _read_key(path: Path) -> dict | None:
@@ -191,9 +199,8 @@ def read_plane(path: Path, spec: ExperimentSpec) -> TPosePlane:
     check_digest(path)
     try:
         return planes.from_frame(pd.read_csv(path), spec)
-    except (ValueError, OSError, UnicodeDecodeError, pd.errors.ParserError) as exc:
-        why = str(exc).splitlines()[0] if isinstance(exc, ValueError) and str(exc) else type(exc).__name__
-        raise SpecError(str(path), "planner.tpose_table", f"not a usable t_pose plane ({why})") from None
+    except UNREADABLE as exc:
+        raise _unusable(path, "t_pose plane", exc) from None
 
 
 def _usable_cache(spec: ExperimentSpec) -> bool:

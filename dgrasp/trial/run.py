@@ -14,6 +14,7 @@ import numpy as np
 
 from dgrasp.controllers import make_controller
 from dgrasp.controllers.base import Controller, Phase, TrialView
+from dgrasp.errors import first_line
 from dgrasp.failures import Failure
 from dgrasp.planning.otg import RUCKIG_ERRORS
 from dgrasp.spec import ExperimentSpec
@@ -89,7 +90,7 @@ class TrialRun:
             return call(*args)
         except LIBRARY_ERRORS as exc:
             where = f"{type(exc).__module__}.{type(exc).__qualname__}"
-            raise Stop(Failure.PLANNER_ERROR, f"{where} at t = {self.env.world.t:.3f} s: {_first_line(exc)}") from exc
+            raise Stop(Failure.PLANNER_ERROR, f"{where} at t = {self.env.world.t:.3f} s: {first_line(exc)}") from exc
 
     def _guarded(self, action) -> None:
         """Run `action`; a Stop or a world error ends the trial with its failure, an outcome with the judgement."""
@@ -117,12 +118,6 @@ class TrialRun:
         if self.example:
             _example_end(self.env, self.recorder, t_end, self.controller)
         return self.recorder.result(self.controller, t_end, wall)
-
-
-def _first_line(exc: Exception) -> str:
-    """The exception's first non-empty line (ruckig's messages go on with a dump of the whole input)."""
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
-    return lines[0] if lines else "(no message)"
 
 
 def _world_error():

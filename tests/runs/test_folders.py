@@ -112,3 +112,26 @@ def test_the_default_git_state_is_the_whole_checkouts():
     """run.json's commit and dirty flag speak for the checkout (specs, Makefile, tests too), not only dgrasp/."""
     assert (results.PROJECT_ROOT / "pyproject.toml").is_file()
     assert (results.PROJECT_ROOT / "experiments" / "studies.yaml").is_file()
+
+
+def test_on_a_full_disk_run_json_still_says_how_the_run_ended(tmp_path, monkeypatch):
+    """No new file can be made (every atomic write fails with ENOSPC, as on a full disk): run.json is rewritten in
+    place, within the blocks it holds, with the status and the counts; a storage failure gets no traceback."""
+    import errno
+
+    from dgrasp import files
+
+    run = RunFolder(tmp_path / "run", "evaluate", ExperimentSpec()).start()
+
+    def no_space(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(files.tempfile, "mkstemp", no_space)
+    run.finish("failed", finished=12, errored=0, error="storage: trials.jsonl: No space left on device")
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["status"] == "failed" and info["finished"] == 12 and info["error"].startswith("storage: ")
+    run.info["status"] = "running"
+    run.write_info()
+    assert results.settle(tmp_path / "run", "failed", OSError(errno.ENOSPC, "No space left on device", "x.csv"))
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["error"] == "storage: x.csv: No space left on device" and "traceback" not in info

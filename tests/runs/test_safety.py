@@ -425,23 +425,6 @@ def test_a_file_that_cannot_grow_ends_the_run_failed_and_resume_completes_it(tmp
     assert_ended_failed_and_resumes(out, storage_run(out, trials, limit=limit), trials)
 
 
-@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
-def test_a_full_disk_ends_the_run_failed_and_resume_completes_it(tmp_path):
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(disk)], check=True)
-    try:
-        free = os.statvfs(disk).f_bavail * os.statvfs(disk).f_frsize
-        (disk / "filler").write_bytes(b"x" * (free - 72 * 1024))  # room for the start and a dozen trials
-        out = disk / "run"
-        done = storage_run(out, 20)
-        (disk / "filler").unlink()
-        assert "No space left on device" in done.stderr
-        assert_ended_failed_and_resumes(out, done, 20)
-    finally:
-        subprocess.run(["umount", str(disk)], check=True)
-
-
 def test_ctrl_c_pressed_again_and_again_with_two_workers_keeps_the_resume_hint_and_the_counts(tmp_path):
     """Ctrl-C in a terminal reaches the whole process group, again and again: the first stops the run, the later
     ones wait for its ending (exit 130, the resume command, run.json interrupted with its counts)."""
