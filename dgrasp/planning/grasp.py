@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dgrasp.planning.hold import PAD_HALF, hold, pieces_of
+
 CLEARANCE = 0.008  # m each side between a finger and the object when the gripper is open
 FINGER_REACH = 0.04  # m: how far below the top of an object the finger pads' centre may go (finger length)
 PAD_FLOOR = 0.012  # m: the pads' centre stays this high above the carrier (fingertips clear of it)
@@ -22,7 +24,7 @@ SAMPLED_ANGLES = 180  # closing directions tried besides the hull's edge normals
 ELONGATION = 1.5  # a footprint has a principal axis when its spread along it is this many times that across it
 LIFT_SAFETY = 1.5  # the grip's friction must hold this many times the object's weight
 GRIP_SLACK = 0.01  # m: a closing direction whose pads touch this much inside the object's width there is preferred
-PAD_HALF = (0.008, 0.008)  # m: half a finger pad's width (across the closing line) and height
+HOLD_TIE = 0.1  # directions whose hold margins are within this of the best count as equally good (the narrowest wins)
 SWEEP_STEP = 0.001  # m between the positions along the motion of a grasp's sweep
 
 
@@ -49,11 +51,21 @@ class Grasp:
     axis: float = float("nan")  # the footprint's long axis in the object frame (rad, mod π); NaN when it has none
     grip: float = float("nan")  # the pads' opening at first touch through the centre (m, grip_width)
     sweep: tuple[tuple[float, float], ...] = ()  # (s, reach) of the material passing the pads (m, sweep_reach)
+    hold: float = float("nan")  # the pads' hold margin (dgrasp/planning/hold.py; > 0 holds); NaN when not judged
 
     @property
     def yaw_offset(self) -> float:
         """Grasp yaw minus object yaw (rad)."""
         return self.angle - np.pi / 2
+
+
+@dataclass(frozen=True)
+class Load:
+    """What a grip must hold: the object's `mass` (kg) and `friction`, and the `force` of each finger (N)."""
+
+    mass: float
+    friction: float
+    force: float
 
 
 @dataclass(frozen=True)
@@ -113,6 +125,7 @@ def synthesize(
     clearance: float = CLEARANCE,
     symmetric: bool = False,
     parts=None,
+    load: Load | None = None,
 ) -> Grasp | Ungraspable:
     """The narrowest top-down grasp of an object whose collision shape has `vertices` (N × 3, object frame, m, the
     lowest on the carrier surface at z = min z) that fits a gripper opening `opening` (m) with `clearance` each side.
@@ -122,7 +135,9 @@ def synthesize(
     FINGER_REACH below its top and no less than PAD_FLOOR. `parts` (the convex pieces of a compound shape, each
     N × 3, same frame) rule out directions whose finger pads, closing through the origin, would meet no piece
     (a concave object whose centre of mass lies in a gap), and the narrowest direction whose pads touch within
-    GRIP_SLACK of its width is preferred to narrower ones with a waist at the pads.
+    GRIP_SLACK of its width is preferred to narrower ones with a waist at the pads. With a `load` (mass, friction,
+    grip force) the directions are ranked by how well their pads hold it instead (rank_by_hold), and an object that
+    no fitting direction holds is Ungraspable; the symmetric cube keeps the width rule.
     """
     v = np.asarray(vertices, dtype=float)
     hull = convex_hull_2d(v)
@@ -144,13 +159,54 @@ def synthesize(
     # a waist: fingers that close to the widest part meet the object's material only later, by which time the
     # moving object has gone on; fingers timed for the waist meet the wider part first, too early
     even = [i for i in fits if grips[i] > 0 and grips[i] >= widths[i] - GRIP_SLACK]
-    for i in even or [i for i in fits if grips[i] > 0][:1]:
+    order = even or [i for i in fits if grips[i] > 0][:1]
+    margins: dict[int, float] = {}
+    if load is not None and not symmetric and fits:
+        preferred = even + [i for i in fits if i not in even]  # even grips first, each group narrowest first
+        ranked = rank_by_hold(pieces, angles, preferred, bottom + z, load)
+        if not ranked.order:
+            return Ungraspable(ranked.why)
+        order, margins = ranked.order, ranked.margins
+    for i in order:
         angle = float(angles[i])
         width = float(2 * symmetric_extent(hull, angles[i : i + 1])[0])
         across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
         sweep = sweep_reach(pieces, angle, bottom + z - PAD_HALF[1])
-        return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grips[i], sweep)
+        grip = grips[i] if grips[i] > 0 else width
+        margin = margins.get(i, float("nan"))
+        return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grip, sweep, margin)
     return Ungraspable("no closing direction that fits brings the finger pads onto the object")
+
+
+@dataclass(frozen=True)
+class Ranked:
+    """Closing directions (indices) that hold, best first, their hold margins, and why none does when `order` is
+    empty."""
+
+    order: list[int]
+    margins: dict[int, float]
+    why: str = ""
+
+
+def rank_by_hold(pieces, angles: np.ndarray, fits: list[int], z: float, load: Load) -> Ranked:
+    """The fitting directions whose pads, at height z (object frame, m), hold the load (dgrasp/planning/hold.py),
+    ordered: those within HOLD_TIE of the best margin first, in the order of `fits`;
+    then the rest by margin."""
+    solids = pieces_of(pieces)
+    holds = {i: hold(solids, float(angles[i]), z, load.mass, load.friction, load.force) for i in fits}
+    good = [i for i in fits if holds[i].holds]
+    if not good:
+        best = max(fits, key=lambda i: holds[i].margin)
+        return Ranked(
+            [],
+            {},
+            f"no closing direction that fits holds it; the best ({math.degrees(angles[best]):.0f}°): "
+            f"{holds[best].reason}",
+        )
+    top = max(holds[i].margin for i in good)
+    near = [i for i in good if holds[i].margin >= top - HOLD_TIE]
+    rest = sorted((i for i in good if i not in near), key=lambda i: -holds[i].margin)
+    return Ranked(near + rest, {i: holds[i].margin for i in good})
 
 
 def grip_width(parts, angle: float, z: float) -> float:

@@ -19,7 +19,16 @@ import pybullet as pb
 import pybullet_data
 
 from dgrasp import registry
-from dgrasp.planning.grasp import CLEARANCE, Grasp, Ungraspable, pad_height, quaternion_matrix, synthesize, too_heavy
+from dgrasp.planning.grasp import (
+    CLEARANCE,
+    Grasp,
+    Load,
+    Ungraspable,
+    pad_height,
+    quaternion_matrix,
+    synthesize,
+    too_heavy,
+)
 from dgrasp.sim.arm import new_client
 from dgrasp.spec.object_section import ObjectSpec, mesh_urdf
 
@@ -257,4 +266,5 @@ def _grasp(obj_json: str, gripper_json: str) -> Grasp | Ungraspable:
     symmetric = model_of(obj.shape).symmetric  # the cube keeps its own rule: an edge under the opening (the spec's)
     clearance = 0.0 if symmetric else CLEARANCE
     parts = rest_parts(obj)
-    return synthesize(np.concatenate(parts), g.max_opening, clearance, symmetric=symmetric, parts=parts)
+    load = Load(obj.mass, obj.friction, g.force)  # how well each direction's pads hold it ranks them
+    return synthesize(np.concatenate(parts), g.max_opening, clearance, symmetric=symmetric, parts=parts, load=load)
