@@ -124,3 +124,30 @@ def test_only_picks_folders_from_every_tier_unless_one_is_named():
     assert reproduce.select(PLAN, None, None) == PLAN.of("paper")
     with pytest.raises(ValueError, match="--only: no study forgetting in tier paper"):
         reproduce.select(PLAN, "paper", "forgetting")
+
+
+# the random_urdfs looked at while the grasp's hold criterion was built (dgrasp/planning/hold.py), and those the
+# tests name through parameters rather than as object.index=N
+DEVELOPED_ON = (42, 48, 252, 262, 463, 471, 500, 525, 543, 577, 583, 608, 624, 649, 745, 809, 823, 875, 918, 927, 968)
+TESTED_ON = (168, 209, 392, 559, 954)
+
+
+def test_the_held_out_objects_are_a_seeded_draw_disjoint_from_every_tuned_one():
+    """objects/random-held-out: 50 indices drawn by seed 33 from the random_urdfs that no study, test or the hold
+    criterion's development looked at; every object.index=N written in tests/ and experiments/ is excluded."""
+    import re
+
+    from tests.conftest import ROOT
+
+    study = next(s for s in ALL if s.out == "objects/random-held-out")
+    held = [int(i) for i in next(g for g in study.grid if g.startswith("object.index=")).split("=")[1].split(",")]
+    tuned = {int(k.split()[1]) for k in PLAN.objects if k.startswith("random ")}
+    written = set()
+    for path in [*(ROOT / "tests").rglob("*.py"), *(ROOT / "experiments").glob("*.yaml")]:
+        text = "\n".join(line for line in path.read_text().splitlines() if "objects/random-held-out" not in line)
+        for match in re.finditer(r"object\.index=([\d,]+)", text):
+            written |= {int(i) for i in match.group(1).split(",") if i}
+    excluded = tuned | written | set(DEVELOPED_ON) | set(TESTED_ON)
+    pool = [i for i in range(1000) if i not in excluded]
+    assert held == sorted(int(i) for i in np.random.default_rng(33).permutation(pool)[:50])
+    assert not set(held) & excluded and study.tier == "all" and "controller.type=intercept,track" in study.grid

@@ -116,3 +116,39 @@ def test_wilson_interval_is_the_textbook_score_interval():
         assert catalog.wilson_interval(k, n) == pytest.approx(wilson(k, n), abs=1e-12)
     assert [round(v, 4) for v in catalog.wilson_interval(24, 25)] == [0.8046, 0.9929]
     assert round(catalog.wilson_interval(25, 25)[0], 4) == 0.8668
+
+
+def test_the_random_urdf_sets_give_mean_worst_and_distribution_of_the_objects_attempted(tmp_path):
+    """A held-out run (its label says so) and a tuned one: mean and worst over the objects attempted, refused ones
+    counted apart, the objects binned by success rate."""
+    import pandas as pd
+
+    from dgrasp.report.catalog.object_rows import random_sets_rows
+    from dgrasp.report.catalog.sources import Source
+
+    summary = pd.DataFrame(
+        {
+            "object.index": [5, 6, 7, 8],
+            "controller.type": ["track"] * 4,
+            "path": ["linear"] * 4,
+            "speed": [0.2] * 4,
+            "trials": [10] * 4,
+            "successes": [10, 9, 0, 5],
+            "failures": ["", "dropped: 1", "ungraspable: 10", "dropped: 5"],
+        }
+    )
+    spec = {"object": {"shape": "random_urdf", "index": 5, "scale": 0.6}}
+    held = Source(tmp_path, "objects/random-held-out", summary=summary, spec=spec)
+    tuned = Source(tmp_path, "objects/random-linear", summary=summary.head(1), spec=spec)
+    rows = random_sets_rows([held, tuned])
+    assert rows[0] == (
+        "objects/random-held-out",
+        "held-out",
+        "track",
+        "3 / 4",
+        "1",
+        f"{(1.0 + 0.9 + 0.5) / 3:.1%}",
+        "008: 50%",
+        "100 % 1, 90–99 % 1, 50–79 % 1",
+    )
+    assert rows[1][1] == "tuned" and rows[1][5] == "100.0%"
