@@ -35,6 +35,13 @@ from dgrasp.spec.object_section import ObjectSpec, mesh_urdf
 CYLINDER_SIDES = 64  # polygon standing for a cylinder's hull
 SETTLE_S = 1.5  # s of physics for a mesh object to come to rest on the floor
 SETTLE_DROP = 0.002  # m above the floor a mesh object is released from
+# A settled pose can be a balance the carrier's start topples (random_urdf 146, a slab on its 19 mm edge, fell over
+# 0.5 s after the belt started, and every grasp planned for it upright missed): each settled pose is probed by a
+# spin about each horizontal axis; one it does not come back from is left for where the object ends up.
+PROBE_SPIN = 1.0  # rad/s about a horizontal axis (146 topples at 1; of 15 others probed, none at 2)
+PROBE_S = 1.5  # s of physics after a probe
+PROBE_TURN = math.radians(5.0)  # rad: a probed pose whose up axis ends this far off did not come back
+PROBE_ROUNDS = 3  # settled poses probed at most
 COLOR = (0.85, 0.15, 0.1, 1)
 
 
@@ -215,7 +222,7 @@ def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
         body = model.create(client, obj, [0, 0, z0], [0, 0, 0, 1])
         for _ in range(int(SETTLE_S * 240)):
             client.stepSimulation()
-        pos, quat = client.getBasePositionAndOrientation(body)
+        pos, quat = _stable_pose(client, body)
     finally:
         client.disconnect()
     m = quaternion_matrix(quat)
@@ -223,6 +230,37 @@ def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
     untwisted = pb.getQuaternionFromEuler([0, 0, -yaw])
     q = pb.multiplyTransforms([0, 0, 0], untwisted, [0, 0, 0], quat)[1]
     return tuple(float(c) for c in q), float(pos[2])
+
+
+def _stable_pose(client, body) -> tuple[tuple, tuple]:
+    """The settled body's pose (position, quaternion), or, when a probe spin (PROBE_SPIN about ±x, ±y) turns its up
+    axis by PROBE_TURN or more, the pose it then settles in, probed again (PROBE_ROUNDS poses at most)."""
+    pos, quat = client.getBasePositionAndOrientation(body)
+    for _ in range(PROBE_ROUNDS):
+        toppled = _probe(client, body, pos, quat)
+        if toppled is None:
+            break
+        pos, quat = toppled
+    return pos, quat
+
+
+def _probe(client, body, pos, quat) -> tuple[tuple, tuple] | None:
+    """Where the body at rest at (pos, quat) ends PROBE_S after the first probe spin it does not come back from, or
+    None when it comes back from all four. The body is left at (pos, quat) at rest."""
+    up = quaternion_matrix(quat)[:, 2]
+    out = None
+    for axis in ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0)):
+        client.resetBasePositionAndOrientation(body, pos, quat)
+        client.resetBaseVelocity(body, [0, 0, 0], [PROBE_SPIN * a for a in axis])
+        for _ in range(int(PROBE_S * 240)):
+            client.stepSimulation()
+        moved = client.getBasePositionAndOrientation(body)
+        if math.acos(min(1.0, float(quaternion_matrix(moved[1])[:, 2] @ up))) >= PROBE_TURN:
+            out = moved
+            break
+    client.resetBasePositionAndOrientation(body, *(out or (pos, quat)))
+    client.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+    return out
 
 
 def rest_pose(obj) -> tuple[tuple[float, ...], float]:
