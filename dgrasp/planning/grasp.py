@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dgrasp.planning.hold import PAD_HALF, hold, pieces_of
+from dgrasp.planning.hold import FINGER, Finger, hold, pieces_of
 
 CLEARANCE = 0.008  # m each side between a finger and the object when the gripper is open
 FINGER_REACH = 0.04  # m: how far below the top of an object the finger pads' centre may go (finger length)
@@ -171,7 +171,7 @@ def synthesize(
         angle = float(angles[i])
         width = float(2 * symmetric_extent(hull, angles[i : i + 1])[0])
         across = float(symmetric_extent(hull, np.array([angle + np.pi / 2]))[0])
-        sweep = sweep_reach(pieces, angle, bottom + z - PAD_HALF[1])
+        sweep = sweep_reach(pieces, angle, bottom + z - FINGER.below)
         grip = grips[i] if grips[i] > 0 else width
         margin = margins.get(i, float("nan"))
         return Grasp(angle, width, z, height, (across, width / 2), symmetric, principal_axis(hull), grip, sweep, margin)
@@ -209,39 +209,58 @@ def rank_by_hold(pieces, angles: np.ndarray, fits: list[int], z: float, load: Lo
     return Ranked(near + rest, {i: holds[i].margin for i in good})
 
 
-def grip_width(parts, angle: float, z: float) -> float:
-    """How far apart the finger pads are when they first touch the object (m), closing symmetrically along `angle`
-    through the origin at height z: twice the farthest reach along the closing line of the material in the band
-    the pads sweep (within PAD_HALF of the line across it and of z in height), from each convex piece's footprint
-    clipped to that band; 0 when no piece reaches into it."""
+def grip_width(parts, angle: float, z: float, finger: Finger = FINGER) -> float:
+    """How far apart the fingers are when they first touch the object (m), closing symmetrically along `angle`
+    through the origin with the grasp frame at height z: twice the farthest reach along the closing line of the
+    material the fingers' faces sweep (within finger.half_width of the line across it, from finger.below under z to
+    finger.above over it), from each convex piece clipped to that slab and band; 0 when no piece reaches into it."""
     u = np.array([math.cos(angle), math.sin(angle)])
     across = np.array([-u[1], u[0]])
     reach = 0.0
     for part in parts:
-        p = np.asarray(part, dtype=float)
-        if not (p[:, 2].min() < z + PAD_HALF[1] and p[:, 2].max() > z - PAD_HALF[1]):
+        section = slab(part, z - finger.below, z + finger.above)
+        if len(section) < 3:
             continue
-        polygon = clip_to_band(convex_hull_2d(p), across, 0.0, PAD_HALF[0])
+        polygon = clip_to_band(convex_hull_2d(section), across, 0.0, finger.half_width)
         if len(polygon):
             reach = max(reach, float(np.abs(polygon @ u).max()))
     return 2 * reach
 
 
-def sweep_reach(parts, angle: float, z_low: float, step: float = SWEEP_STEP) -> tuple[tuple[float, float], ...]:
+def sweep_reach(
+    parts, angle: float, z_low: float, step: float = SWEEP_STEP, finger: Finger = FINGER
+) -> tuple[tuple[float, float], ...]:
     """(s, reach) pairs: for positions s along the motion axis (m, object frame, a grid through 0), the farthest
-    reach along the closing line (m, either side) of the material within PAD_HALF[0] of s along the motion, from
-    every convex piece that rises above `z_low` (the fingertips; lower ones pass beneath); 0 where there is none."""
+    reach along the closing line (m, either side) of the material within finger.half_width of s along the motion,
+    from every convex piece clipped to the height the fingers' faces cover, from `z_low` (the fingertips) up
+    finger.height (what lies lower passes beneath them); 0 where there is none."""
     c = np.array([math.cos(angle), math.sin(angle)])
     m = np.array([-c[1], c[0]])
-    polygons = [convex_hull_2d(p) for p in parts if np.asarray(p)[:, 2].max() > z_low]
+    sections = [slab(p, z_low, z_low + finger.height) for p in parts]
+    polygons = [convex_hull_2d(q) for q in sections if len(q) >= 3]
     polygons = [p for p in polygons if len(p) >= 3]
-    extent = max((float(np.abs(p @ m).max()) for p in polygons), default=0.0) + PAD_HALF[0]
+    extent = max((float(np.abs(p @ m).max()) for p in polygons), default=0.0) + finger.half_width
     n = math.ceil(extent / step)
     s = np.arange(-n, n + 1) * step
     reach = np.zeros(len(s))
     for polygon in polygons:
-        reach = np.maximum(reach, _band_reach(polygon @ m, polygon @ c, s, PAD_HALF[0]))
+        reach = np.maximum(reach, _band_reach(polygon @ m, polygon @ c, s, finger.half_width))
     return tuple(zip(s.tolist(), reach.tolist(), strict=True))
+
+
+def slab(points, z_lo: float, z_hi: float) -> np.ndarray:
+    """The part of a convex piece (the hull of `points`, N × 3, m) between heights z_lo and z_hi: its points in the
+    slab and where the segments between its points cross the slab's two planes (their hull is the clipped piece);
+    0 × 3 when it lies outside."""
+    p = np.asarray(points, dtype=float)
+    z = p[:, 2]
+    out = [p[(z >= z_lo) & (z <= z_hi)]]
+    for level in (z_lo, z_hi):
+        lo, hi = p[z < level], p[z > level]
+        if len(lo) and len(hi):
+            w = (level - lo[:, None, 2]) / (hi[None, :, 2] - lo[:, None, 2])  # (L, H) in (0, 1)
+            out.append((lo[:, None, :] + w[..., None] * (hi[None, :, :] - lo[:, None, :])).reshape(-1, 3))
+    return np.concatenate(out)
 
 
 def _band_reach(pm: np.ndarray, pc: np.ndarray, s: np.ndarray, half: float) -> np.ndarray:

@@ -2,15 +2,18 @@
 whether friction there carries its weight (pure numpy, trimesh for the pieces' hulls).
 
 Frames and units: the object frame of dgrasp/planning/grasp.py (z up, the centre of mass at the origin), metres,
-radians, newtons, kilograms. A grasp closes two flat pads (2 PAD_HALF wide across the closing line, 2 PAD_HALF
-high) along the unit vector u = (cos angle, sin angle, 0) through the origin at the pads' centre height z. Each pad
-is sampled by PAD_SAMPLES × PAD_SAMPLES points; a ray from each point runs inward along the closing line onto every
-convex piece. The pad stops where the outermost ray meets material; the rays within CONTACT_TOL of it are its
-contact patch. Where the outermost material lies inside the pad's outline it touches the pad's flat face (a vertex,
-an edge or a parallel face): the contact normal n is the pad's; on the outline the pad's edge presses the face it
-meets there, whose outward normal is n.
+radians, newtons, kilograms. A grasp closes two fingers along the unit vector u = (cos angle, sin angle, 0) through
+the origin with the grasp frame at height z. A finger's inner face is flat and vertical (a Finger: 2 half_width
+wide across the closing line, from `below` under z up to `above` over it). The hold is judged on PAD, a 16 mm
+square about the grasp frame: judged on the Panda's whole collision face (FINGER, by which dgrasp/planning/grasp.py
+times the close) it chose worse directions on unseen random_urdfs (126, 178 and 610 went from 10/10 to 0/10 for the
+waiting hand; not diagnosed further). Each face is sampled every FACE_STEP; a ray from each point runs inward along
+the closing line onto every convex piece. The face stops where the outermost ray meets material; the rays within
+CONTACT_TOL of it are its contact patch. Where the outermost material lies inside the face's outline it touches the
+flat face (a vertex, an edge or a parallel face): the contact normal n is the finger's; on the outline the face's
+edge presses the surface it meets there, whose outward normal is n.
 
-The pad presses horizontally with the gripper's force F. With the normal at angle α from the pad's outward
+The finger presses horizontally with the gripper's force F. With the normal at angle α from the pad's outward
 closing direction, the contact slides out (the object is squeezed from between the pads) unless α ≤ φ = atan μ
 (the friction cone; μ the object's friction times the finger's, FINGER_FRICTION). In the vertical plane through
 the closing line, a normal raised by β above the horizontal supports at most F·tan(φ − β) upward (force balance on
@@ -28,8 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-PAD_HALF = (0.008, 0.008)  # m: half a finger pad's width (across the closing line) and height
-PAD_SAMPLES = 7  # points per pad side: PAD_SAMPLES² rays a pad
+FACE_STEP = 0.016 / 6  # m between the rays cast from a finger's face (PAD: 7 × 7 rays)
 CONTACT_TOL = 0.001  # m: material within this of the pad's first touch is in its contact patch
 FINGER_FRICTION = 1.0  # the Panda's fingers' lateral friction (dgrasp/sim/arm.py); PyBullet multiplies the two
 CONE_SAFETY = 0.85  # a pad's normal must lie within this fraction of the friction cone's half angle
@@ -38,6 +40,33 @@ TORQUE_SAFETY = 1.5  # the patches' torsional friction must exceed gravity's tor
 MIN_PATCH = 0.001  # m: the smallest patch radius credited (a point contact still spreads over the contact margin)
 G = 9.81  # m/s²
 FAR = 1.0  # m: where the rays start, outside any object
+
+
+@dataclass(frozen=True)
+class Finger:
+    """A finger's inner face in the grasp frame (m): `half_width` half its width across the closing line (along the
+    motion), `below` how far its tip reaches under the grasp frame, `above` how far the face rises over it."""
+
+    half_width: float
+    below: float
+    above: float
+
+    def __post_init__(self):
+        for name in ("half_width", "below", "above"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"Finger.{name} must be >= 0, got {getattr(self, name)!r}")
+
+    @property
+    def height(self) -> float:
+        """The face's height (m)."""
+        return self.below + self.above
+
+
+# The Panda's finger as PyBullet collides it (dgrasp/sim/robots.py, finger_footprint and fingertip_depth): the hull
+# of franka_panda/meshes/collision/finger.obj, 21 mm wide, its tip 7.2 mm under panda_grasptarget and its inner face
+# vertical (within 2.5 mm) 54 mm up to the hand, plus the 4 mm collision margin all round.
+FINGER = Finger(half_width=0.0145, below=0.0112, above=0.0504)
+PAD = Finger(half_width=0.008, below=0.008, above=0.008)  # the face the hold is judged on (see above)
 
 
 @dataclass(frozen=True)
@@ -111,23 +140,26 @@ def pieces_of(parts) -> list[Piece]:
 
 
 @functools.lru_cache(maxsize=8)
-def _grid(samples: int) -> np.ndarray:
-    s = np.linspace(-1.0, 1.0, samples)
-    a, h = np.meshgrid(s, s)
-    return np.stack([a.ravel(), h.ravel()], axis=1)
+def _grid(finger: Finger) -> tuple[np.ndarray, np.ndarray]:
+    """The face's sample points (across, up; m from the grasp frame) and which lie inside its outline."""
+    across = np.linspace(-finger.half_width, finger.half_width, math.ceil(2 * finger.half_width / FACE_STEP) + 1)
+    up = np.linspace(-finger.below, finger.above, math.ceil(finger.height / FACE_STEP) + 1)
+    a, h = np.meshgrid(across, up)
+    inside = (np.abs(a) < finger.half_width) & (h > -finger.below) & (h < finger.above)
+    return np.stack([a.ravel(), h.ravel()], axis=1), inside.ravel()
 
 
-def pad_contact(pieces: list[Piece], angle: float, z: float, side: int) -> PadContact | None:
-    """The first touch of the pad on the `side` (+1: the +u side) closing along `angle` at pad-centre height `z`
-    (object frame), or None when it meets no piece."""
+def pad_contact(pieces: list[Piece], angle: float, z: float, side: int, finger: Finger = PAD) -> PadContact | None:
+    """The first touch of the finger on the `side` (+1: the +u side) closing along `angle` with the grasp frame at
+    height `z` (object frame), or None when it meets no piece."""
     u = side * np.array([math.cos(angle), math.sin(angle), 0.0])
     v = np.array([-u[1], u[0], 0.0])
-    g = _grid(PAD_SAMPLES)
-    origins = FAR * u + np.outer(g[:, 0] * PAD_HALF[0], v) + np.outer(z + g[:, 1] * PAD_HALF[1], [0.0, 0.0, 1.0])
+    g, inside = _grid(finger)
+    origins = FAR * u + np.outer(g[:, 0], v) + np.outer(z + g[:, 1], [0.0, 0.0, 1.0])
     t = np.full(len(origins), np.inf)
     normals = np.zeros((len(origins), 3))
     for piece in pieces:
-        if piece.z_range[1] < z - PAD_HALF[1] or piece.z_range[0] > z + PAD_HALF[1]:
+        if piece.z_range[1] < z - finger.below or piece.z_range[0] > z + finger.above:
             continue
         ti, face = piece.cast(origins, -u)
         nearer = ti < t
@@ -140,7 +172,6 @@ def pad_contact(pieces: list[Piece], angle: float, z: float, side: int) -> PadCo
     # the outermost material: inside the pad's outline it touches the pad's flat face (normal u); on the outline
     # the pad's edge presses the surface there, whose normal is the contact's
     first = t <= t.min() + 1e-9
-    inside = (np.abs(g) < 1.0).all(axis=1)
     n = u if (first & inside).any() else normals[first].sum(axis=0)
     n = n / np.linalg.norm(n)
     centre = points.mean(axis=0)
@@ -151,10 +182,12 @@ def pad_contact(pieces: list[Piece], angle: float, z: float, side: int) -> PadCo
     return PadContact(FAR - float(t.min()), centre, n, cone, float(patch.mean()), radius)
 
 
-def hold(pieces: list[Piece], angle: float, z: float, mass: float, friction: float, force: float) -> Hold:
-    """How well closing along `angle` (rad) with the pads' centre at height `z` (object frame, m) holds an object of
-    `mass` (kg) and `friction` squeezed with `force` (N per finger); see the module's docstring."""
-    contacts = tuple(pad_contact(pieces, angle, z, side) for side in (1, -1))
+def hold(
+    pieces: list[Piece], angle: float, z: float, mass: float, friction: float, force: float, finger: Finger = PAD
+) -> Hold:
+    """How well closing along `angle` (rad) with the grasp frame at height `z` (object frame, m) holds an object of
+    `mass` (kg) and `friction` squeezed with `force` (N per finger) by `finger`s; see the module's docstring."""
+    contacts = tuple(pad_contact(pieces, angle, z, side, finger) for side in (1, -1))
     if any(c is None for c in contacts):
         return Hold(-math.inf, "a finger pad meets no material")
     mu = friction * FINGER_FRICTION

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from dgrasp.planning.closing import CloseSchedule, close_schedule
-from dgrasp.planning.grasp import PAD_HALF, SWEEP_STEP, sweep_reach
+from dgrasp.planning.grasp import SWEEP_STEP, sweep_reach
+from dgrasp.planning.hold import FINGER
 
 OPENING, VELOCITY, SPEED = 0.08, 0.1, 0.2  # m, m/s (both fingers), m/s: the Panda's gripper, a belt at 0.2 m/s
 
@@ -40,7 +41,7 @@ def test_a_box_has_a_flat_sweep_and_closes_by_its_width():
     sweep = sweep_reach([box(-0.015, 0.015, -0.03, 0.03)], 0.0, z_low=0.01)
     s, reach = np.array(sweep).T
     assert s[len(s) // 2] == 0.0 and np.allclose(s, -s[::-1])
-    inside = np.abs(s) <= 0.03 + PAD_HALF[0] + 1e-9
+    inside = np.abs(s) <= 0.03 + FINGER.half_width + 1e-9
     assert np.allclose(reach[inside], 0.015) and np.all(reach[~inside] == 0.0)
     for leading in (1, -1, 0):
         schedule = close_schedule(sweep, SPEED, leading, OPENING, VELOCITY)
@@ -52,6 +53,15 @@ def test_pieces_below_the_fingertips_pass_beneath():
     parts = [box(-0.01, 0.01, -0.04, 0.04, 0.0, 0.06), box(-0.028, 0.028, -0.045, -0.035, 0.0, 0.01)]
     assert max(r for _, r in sweep_reach(parts, 0.0, z_low=0.02)) == pytest.approx(0.01)
     assert max(r for _, r in sweep_reach(parts, 0.0, z_low=0.005)) == pytest.approx(0.028)
+
+
+def test_a_piece_that_rises_past_the_fingertips_is_swept_only_above_them():
+    """A square pyramid 5.6 cm across its base and 4 cm high rises above fingertips 2 cm up, where it is only 2.8 cm
+    across: the fingers meet that, not its base (random_urdf 463: timed by a base that passes beneath them, the
+    waiting hand expected material 5.6 mm wider than what the fingers reached and lifted before touching it)."""
+    pyramid = [np.array([[x, y, 0.0] for x in (-0.028, 0.028) for y in (-0.028, 0.028)] + [[0.0, 0.0, 0.04]])]
+    assert max(r for _, r in sweep_reach(pyramid, 0.0, z_low=0.02)) == pytest.approx(0.014)
+    assert max(r for _, r in sweep_reach(pyramid, 0.0, z_low=0.0)) == pytest.approx(0.028)
 
 
 def test_a_trailing_crossbar_lets_the_fingers_reach_the_bar_at_the_arrival():
@@ -68,7 +78,7 @@ def test_a_leading_crossbar_is_held_where_it_trails_off_just_before_the_arrival(
     assert brute_first_touch(sweep, SPEED, -1, schedule.lead) == pytest.approx(-schedule.contact, abs=2e-4)
     # the pads close to the crossbar's 5.6 cm as its trailing edge passes them, 1 cm ahead of the grasp point
     assert schedule.duration == pytest.approx((OPENING - 0.056) / VELOCITY, abs=1e-9)
-    assert -schedule.contact * SPEED == pytest.approx(0.019 - PAD_HALF[0], abs=SWEEP_STEP)
+    assert -schedule.contact * SPEED == pytest.approx(0.019 - FINGER.half_width, abs=SWEEP_STEP)
     # timed for the bar at the arrival, they would meet the crossbar's middle, further ahead
     assert brute_first_touch(sweep, SPEED, -1, (OPENING - 0.02) / VELOCITY) > -schedule.contact + 0.02
 

@@ -167,8 +167,20 @@ def test_the_pads_touch_where_the_material_is():
     g = synthesize(np.concatenate([*blocks, bar]), opening=0.08, parts=[*blocks, bar])
     assert same_direction(g.angle, 0.0) and g.width == pytest.approx(0.05) and g.grip == pytest.approx(0.01)
     assert grip_width([box(0.03, 0.06, 0.05)], 0.0, 0.0) == pytest.approx(0.03)
+
     out = synthesize(np.concatenate(blocks), opening=0.08, parts=blocks)
     assert isinstance(out, Ungraspable) and "finger pads" in out.detail
+
+
+def test_the_grip_is_the_material_between_the_fingers_faces_not_below_their_tips():
+    """A square pyramid 5.6 cm across its base, 4 cm high: with the grasp frame 3.12 cm up the fingertips reach
+    FINGER.below lower, 2 cm up, where it is 2.8 cm across; its base passes beneath them."""
+    from dgrasp.planning.grasp import grip_width
+    from dgrasp.planning.hold import FINGER
+
+    pyramid = np.array([[x, y, 0.0] for x in (-0.028, 0.028) for y in (-0.028, 0.028)] + [[0.0, 0.0, 0.04]])
+    assert grip_width([pyramid], 0.0, 0.02 + FINGER.below) == pytest.approx(0.028)
+    assert grip_width([pyramid], 0.0, FINGER.below) == pytest.approx(0.056)
 
 
 def test_a_direction_without_a_waist_is_preferred():
