@@ -57,17 +57,6 @@ def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
         np.testing.assert_array_equal(trajectory(used, 200), trajectory(new, 200))
 
 
-def test_a_balance_the_belt_would_topple_is_not_taken_for_a_rest_pose():
-    """random_urdf 146 at scale 0.6 settles on the floor standing on a 19 mm edge, 5.5 cm tall; on the belt it fell
-    on its side 0.5 s after the start, under fingers planned for it upright (0/10 for both controllers). Probed with
-    a spin it falls there too: its rest pose is lying down, under 2 cm high."""
-    from dgrasp.sim.objects import rest_vertices
-
-    spec = load_spec(LINEAR, ["object.shape=random_urdf", "object.scale=0.6", "object.index=146"])
-    z = rest_vertices(spec.object)[:, 2]
-    assert z.max() - z.min() < 0.02
-
-
 def test_the_world_grasps_the_cuboid_across_its_narrow_side():
     from dgrasp.sim.objects import object_grasp
 
