@@ -26,5 +26,7 @@ evaluate:
 controller:
   type: intercept
   track:               # used by controller.type: track
-    approach_height: 0.04
+    approach_height: 0.06 # met 4 cm above the grasp height, the fingertips are 4 mm above the cube's top, and the
+                          # approach from the 0.5 m hover comes down to it while still 2 cm behind the object: the
+                          # leading finger clipped its top edge (5 of 100 trials, t = 1.31-1.37 s); 0 of 200 at 0.06
     local_degree: 1

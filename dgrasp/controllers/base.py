@@ -52,6 +52,7 @@ class Robot(Protocol):
     meet_horizon: float  # the latest meeting time worth trying after a decision, for this arm (s)
     t_pose: Any  # the t_pose table: t_pose(y) along the pre-grasp line, t_pose.at(points, yaws) anywhere (s)
     finger_footprint: tuple[float, float]
+    fingertip_depth: float  # how far the fingertips reach below the grasp frame (m)
     grasp: Any  # the object's synthesised grasp (dgrasp/grasp.py Grasp), or Ungraspable
     ledger: Any  # the trial's ComputeLedger: read-only for controllers
 

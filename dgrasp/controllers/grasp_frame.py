@@ -41,7 +41,8 @@ def nearest_equivalent(yaw: float, reference: float, period: float = SYMMETRY) -
 class HeightSchedule:
     """The grasp frame's height over time (m): `approach` until `t_descend`, then down to `grasp` and from `t_lift`
     up by `lift_height`, each with a trapezoidal speed profile (peak speed m/s, acceleration `accel` m/s²), so the
-    vertical motion starts and stops smoothly. `held` is how long the descent has been held where it was (s)."""
+    vertical motion starts and stops smoothly. `held` is how long the descent has been held where it was (s).
+    `back_off(t)` turns a descent back up to `approach` (from `z_rise` at `t_rise`) until the next `t_descend`."""
 
     grasp: float
     approach: float
@@ -52,16 +53,33 @@ class HeightSchedule:
     t_descend: float = math.inf
     t_lift: float = math.inf
     held: float = 0.0
+    t_rise: float = math.inf  # when a back-off began (s; inf: none)
+    z_rise: float = math.nan
 
     def at(self, t: float) -> tuple[float, float]:
         """Height (m) and vertical speed (m/s) at trial time t."""
         if t >= self.t_lift:
             rise, speed = _trapezoid(t - self.t_lift, self.lift_height, self.lift_speed, self.accel)
             return self.grasp + rise, speed
+        if self.t_rise <= t < self.t_descend:
+            rise, speed = _trapezoid(t - self.t_rise, self.approach - self.z_rise, self.descend_speed, self.accel)
+            return self.z_rise + rise, speed
         drop, speed = _trapezoid(
             t - self.t_descend - self.held, self.approach - self.grasp, self.descend_speed, self.accel
         )
         return self.approach - drop, -speed
+
+    def back_off(self, t: float) -> None:
+        """From trial time t rise back to the approach height (smoothly, from where the schedule is) and wait there
+        for the next `t_descend`."""
+        self.z_rise = self.at(t)[0]
+        self.t_rise, self.t_descend, self.held = t, math.inf, 0.0
+
+    def backed_off(self, t: float) -> bool:
+        """Whether a back-off has reached the approach height by t (True when there was none)."""
+        return math.isinf(self.t_rise) or t >= self.t_rise + _trapezoid_time(
+            self.approach - self.z_rise, self.descend_speed, self.accel
+        )
 
     def at_grasp_height(self) -> float:
         """When the descent reaches the grasp height (s)."""

@@ -29,7 +29,6 @@ from dgrasp.controllers.base import (
     TrialView,
 )
 from dgrasp.controllers.grasp_frame import (
-    SYMMETRY,
     Carry,
     HeightSchedule,
     Target,
@@ -45,6 +44,8 @@ from dgrasp.predict.configure import predictor_for
 from dgrasp.predict.frame import in_robot_frame
 
 MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision
+TIP_CLEARANCE = 0.0  # m: the fingertips meet the object no lower than this above its top
+BACK_OFF = 0.015  # m: a descent this far from the object as last seen (the belt changed speed under it) rises again
 FOLLOWABLE = 0.85  # a meeting point is taken only where following the object needs at most this of a joint's limit
 
 
@@ -91,6 +92,7 @@ class TrackController(PhaseController):
         self.error = self.yaw_error = math.inf
         self.on_streak = 0
         self.tick_s = 1.0 / self.cfg.rate_hz
+        self.lag = np.zeros(2)  # the latest observation less what the fit predicted for it, before absorbing it (m)
 
     # -- protocol -------------------------------------------------------------------------------------------
 
@@ -98,18 +100,26 @@ class TrackController(PhaseController):
         self.robot = robot
         if not self.take_grasp(robot, to_grip=True):  # held centred, the pads touch where they first meet material
             return None
-        self.period = SYMMETRY if self.grasp.symmetric else math.pi
+        self.period = math.pi  # the cube too closes across its motion: a lag along it then costs no finger on its top
         self.servo = Servo(robot, robot.q_pregrasp)
         tr, arm = self.cfg, self.spec.arm
         self.height = HeightSchedule(
             robot.z_grasp,
-            robot.z_grasp + tr.approach_height,
+            robot.z_grasp + self._approach_height(robot),
             tr.descend_speed,
             tr.lift_speed,
             arm.lift_height,
             robot.reference_accel,
         )
         return self.act(first)
+
+    def _approach_height(self, robot) -> float:
+        """How far above the grasp height the arm meets the object (m): controller.track.approach_height, raised
+        where the fingertips would meet the object below its top (a tall object, or a grasp low on it: an approach
+        that ends beside the object would hit it)."""
+        top = self.spec.scene.belt_height + (self.spec.object.size if self.grasp.symmetric else self.grasp.height)
+        clear = top + TIP_CLEARANCE + robot.fingertip_depth - robot.z_grasp
+        return max(self.cfg.approach_height, clear)
 
     def handlers(self):
         return {
@@ -141,6 +151,16 @@ class TrackController(PhaseController):
         return self.controller_report(
             t_intercept=t_meet, intercept_x=float(meet[0]), intercept_y=float(meet[1]), t_arrival_planned=t_meet
         )
+
+    def observe(self, step: StepResult) -> None:
+        """Absorb the step's observations, keeping the latest one's innovation: after a change of speed the short
+        fit lags the object, and the sideways error it shows the controller is short by that much."""
+        p = self.predictor
+        for obs in step.observations:
+            if p.fit_n > 0:
+                self.lag = np.array([obs.x, obs.y]) - np.asarray(p.inner.predict(np.array([obs.t])))[0]
+            p.observe(obs)
+        self.observe_yaws(step)
 
     # -- phases (True: step the world; False: the next phase runs now) ----------------------------------------
 
@@ -179,26 +199,31 @@ class TrackController(PhaseController):
         return self._retarget(t, out, self.t_meet, target)
 
     def _meet(self, t: float):
-        """The earliest meeting time the arm makes from rest, the object still reachable through the grasp after
-        it: (t_meet, target) or None."""
+        """The earliest meeting time the arm makes from rest with meet_slack to spare, the object still reachable
+        through the grasp after it: (t_meet, target); failing that, the one the arm makes with the most time to
+        spare short of the slack (a late sighting costs slack before it costs the grasp); None when it makes none."""
         cfg, servo = self.cfg, self.servo
         window = self.height.descent_s() - cfg.close_above / cfg.descend_speed + self.t_gripper + SETTLE
         t_m, horizon = t + MIN_LEAD, self.robot.meet_horizon if cfg.meet_horizon is None else cfg.meet_horizon
+        tight = (-math.inf, None)  # (spare time as a fraction of the approach, (t_meet, target))
         while t_m <= t + horizon:
             target = self._target(t_m, self.height.approach, 0.0)
             self.candidates += 1
             if self._in_workspace(target.xyz, t_m):
                 duration, plan, why = servo.time_to(target)
-                later = self._target(t_m + window, self.height.grasp, 0.0)
-                followable = servo.goal_ratio <= FOLLOWABLE
-                if plan is not None and followable and t + duration * (1 + cfg.meet_slack) + servo.tick_cost() < t_m:
+                spare = (t_m - t - servo.tick_cost()) / max(duration, EPS) - 1 if plan is not None else -math.inf
+                if plan is not None and servo.goal_ratio <= FOLLOWABLE and spare > max(0.0, tight[0]):
+                    later = self._target(t_m + window, self.height.grasp, 0.0)
                     reach, _, _ = servo.goal(later, seed=plan.goal_q)
                     if reach is not None and servo.goal_ratio <= FOLLOWABLE:
-                        self.feasible += 1
-                        return t_m, target
+                        if spare > cfg.meet_slack:
+                            self.feasible += 1
+                            return t_m, target
+                        tight = (spare, (t_m, target))
                 self.reason = why or "the arm cannot meet the object in time"
             t_m += cfg.meet_step
-        return None
+        self.feasible += tight[1] is not None
+        return tight[1]
 
     def _approach(self, t: float, out: list) -> bool:
         if t >= self.t_meet - EPS:
@@ -255,8 +280,12 @@ class TrackController(PhaseController):
             self.error = float(np.hypot(*error[:2]))
             self.yaw_error = abs(math.degrees(target_yaw - yaw))
             self.on_streak = self.on_streak + 1 if self.error < self.cfg.on_tol else 0
-            if self.on_streak >= 2 and math.isinf(self.height.t_descend):
-                self.height.t_descend = t
+            seen = float(np.hypot(*(error[:2] + self.lag)))  # from the object as last seen, not as fitted
+            h = self.height
+            if self.on_streak >= 2 and math.isinf(h.t_descend) and h.backed_off(t) and seen < BACK_OFF:
+                h.t_descend = t
+            elif self.phase == Phase.TRACKING and seen > BACK_OFF and t > h.t_descend:
+                h.back_off(t)  # lagging low beside the object hits it: catch up above it, then descend again
         linear = target.velocity + self.cfg.gain * error
         if self.carry is None:  # down no faster than what still stops at the grasp height
             linear[2] = max(linear[2], -math.sqrt(2 * self.height.accel * max(0.0, position[2] - self.height.grasp)))

@@ -108,6 +108,7 @@ class Kinematics:
         self.z_grasp = res.z_grasp
         self.grasp = None  # the object's grasp for this trial's gripper: the environment's to set (the World's)
         self.finger_footprint = res.model.finger_footprint
+        self.fingertip_depth = res.model.fingertip_depth
         self.spec = res.spec
         self._ik = ChargedIK(res.ik, ledger)
         self.limits = res.limits()

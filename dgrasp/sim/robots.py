@@ -38,6 +38,7 @@ class RobotModel:
     finger_travel: float  # per finger, open (m)
     base_xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
     finger_footprint: tuple[float, float] = (0.03, 0.012)  # one finger seen from above: along, across (m)
+    fingertip_depth: float = 0.0  # how far the fingertips reach below the grasp frame, pointing down (m)
     fixed_joints: tuple[tuple[str, float], ...] = ()
     position_gain: float = 0.3
     velocity_gain: float = 1.0
@@ -73,6 +74,7 @@ PANDA = RobotModel(
     arm_force=(87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0),
     finger_travel=0.04,
     finger_footprint=(0.029, 0.034),  # measured: the finger's collision hull, 2.9 cm along, 3.4 cm thick
+    fingertip_depth=0.0112,  # measured: the fingers' collision hulls end 11.2 mm below panda_grasptarget
     # Closer to the belt than the pre-grasp's 0.6 m: the Panda then reaches y = ±0.4 at the paper's 0.5 m hover.
     base_xyz=(*ROBOT_BASE_XY["panda"], 0.0),
 )
@@ -99,6 +101,7 @@ FETCH = RobotModel(
     j_max=tuple(20.0 * a for a in (1.5, 1.0, 1.5, 1.5, 1.5, 2.5, 2.5)),
     arm_force=tuple(j.effort for j in fetch_urdf.ARM_JOINTS),
     finger_travel=fetch_urdf.FINGER_TRAVEL,
+    fingertip_depth=0.0175,  # measured: the fingers' collision hulls end 17.5 mm below the grasp frame
     # The base stands on the floor, FETCH_TABLE_HEIGHT below the table top, with the shoulder pan axis at x = 0.2026:
     # the belt at x = 0.6 is then reachable for y in [-0.4, 0.4] from the 0.5 m hover down to the grasp height over
     # the whole torso range.

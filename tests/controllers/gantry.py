@@ -68,6 +68,7 @@ class Gantry:
     hover: float = 0.25
     grasp: Grasp | Ungraspable = CUBE
     finger_footprint: tuple[float, float] = (0.02, 0.01)
+    fingertip_depth: float = 0.01
     reference_accel: float = 4.0
     meet_horizon: float = 3.0
     reachable: bool = True  # False: every IK answer fails

@@ -12,7 +12,7 @@ from dgrasp.controllers.base import Closed, Committed, Lifted, Phase, Settled
 from dgrasp.controllers.grasp_frame import grasp_yaw
 from dgrasp.controllers.interface import FollowTrajectory, GraspVelocity
 from dgrasp.failures import Failure
-from dgrasp.planning.grasp import Ungraspable
+from dgrasp.planning.grasp import Grasp, Ungraspable
 from dgrasp.spec import load_spec
 from tests.controllers.gantry import Gantry, drive
 
@@ -92,3 +92,32 @@ def test_a_trajectory_library_error_after_the_commitment_ends_planner_error(spec
     assert controller.outcome.failure == Failure.PLANNER_ERROR
     assert controller.outcome.detail.startswith("ruckig: [ruckig] error in step 1, dof: 6")
     assert [type(d) for d in run.decisions] == [Committed]
+
+
+def test_a_late_sighting_costs_slack_before_it_costs_the_grasp(spec):
+    """When no meeting leaves meet_slack to spare (here: none can, within a short meeting horizon), the controller
+    takes the one with the most time to spare instead of giving up, and still grasps."""
+    base = ["observer.noise_std=0", "controller.type=track", "planner.horizon=4", "controller.track.meet_slack=2"]
+    tight = load_spec(EXPERIMENTS / "linear.yaml", [*base, "controller.track.meet_horizon=0.6"])
+    controller, robot = TrackController(tight), Gantry()
+    run = drive(controller, robot, speed=0.3)
+    assert controller.outcome.failure is None, controller.outcome
+    committed, t_decided = run.decisions[0], run.decided_at[0]
+    assert committed.t - t_decided < 3 * 0.6 / (1 + 2.0)  # within what the full slack would have allowed
+    strict = TrackController(load_spec(EXPERIMENTS / "linear.yaml", [*base, "controller.track.meet_horizon=0.12"]))
+    drive(strict, Gantry(), speed=0.3, max_s=spec.planner.horizon + 1)
+    assert strict.outcome.failure == Failure.NO_FEASIBLE_INTERCEPT  # no meeting the arm can make within 0.12 s
+
+
+def test_the_meeting_height_keeps_the_fingertips_above_a_tall_objects_top(spec):
+    """approach_height is kept where the fingertips then clear the object's top (the cube), and raised where they
+    would meet a tall object below its top (m)."""
+    controller = TrackController(spec)
+    robot = Gantry(z_grasp=spec.scene.belt_height + 0.025)  # the cube's centre
+    controller.grasp = robot.grasp
+    assert controller._approach_height(robot) == spec.controller.track.approach_height
+    tall = Grasp(angle=0.0, width=0.04, z=0.14, height=0.3, half=(0.02, 0.02))
+    robot = Gantry(grasp=tall, z_grasp=spec.scene.belt_height + 0.14)
+    controller.grasp = tall
+    top = spec.scene.belt_height + 0.3
+    assert robot.z_grasp + controller._approach_height(robot) - robot.fingertip_depth == pytest.approx(top)

@@ -264,3 +264,22 @@ def test_arm_contacts_name_what_arm_touches_names():
         assert set(touched) >= {world.object, world.carrier.body}
         for body in (world.object, world.carrier.body, world.table):
             assert touched.get(body, "") == world.arm_touches(body)
+
+
+@pytest.mark.parametrize("name", ["panda", "fetch"])
+def test_the_fingertip_depth_is_the_urdfs(name):
+    """RobotModel.fingertip_depth (what the tracking controller's meeting height keeps above an object's top) is
+    where the fingers' collision hulls end below the grasp frame, pointing down at the ready pose (m)."""
+    from dgrasp.sim.arm import Arm, new_client
+    from dgrasp.sim.robots import robot_model
+
+    model = robot_model(name)
+    client = new_client()
+    try:
+        arm = Arm(client, model)
+        arm.reset(model.ready)
+        ee = client.getLinkState(arm.body, arm.ee)[0][2]
+        tips = [client.getAABB(arm.body, j)[0][2] for j in arm.fingers]
+        assert max(ee - z for z in tips) == pytest.approx(model.fingertip_depth, abs=2e-4)
+    finally:
+        client.disconnect()

@@ -196,3 +196,20 @@ def test_carrying_the_cube_off_a_turntable_brakes_the_wrist_before_its_range_end
     spec = load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.2", "controller.type=track"])
     row = run_trial(spec, 5)
     assert row.success and row.peak_qd_ratio <= V_TOL and row.peak_qdd_ratio <= A_TOL, row.peak_qdd_ratio
+
+
+def test_a_backed_off_descent_rises_smoothly_to_the_approach_and_waits_there():
+    """back_off turns the descent from where the schedule is back up to the approach height (a rest-to-rest
+    trapezoid within the descent's speed and acceleration) and holds there until the next t_descend (m, s)."""
+    h = HeightSchedule(grasp=0.065, approach=0.145, descend_speed=0.4, lift_speed=0.5, lift_height=0.15)
+    h.t_descend = 1.0
+    z_then = h.at(1.15)[0]
+    h.back_off(1.15)
+    assert h.at(1.15)[0] == pytest.approx(z_then) and not h.backed_off(1.16)
+    ts = np.arange(1.15, 2.0, 0.001)
+    z = np.array([h.at(t)[0] for t in ts])
+    vz = np.array([h.at(t)[1] for t in ts])
+    assert np.all(np.diff(z) >= -1e-12) and z[-1] == pytest.approx(0.145) and np.all(np.abs(vz) <= 0.4 + 1e-12)
+    assert np.max(np.abs(np.diff(vz) / 0.001)) <= h.accel + 1e-6 and h.backed_off(2.0)
+    h.t_descend = 2.5  # aligned again: the descent starts over from the approach height
+    assert h.at(2.5)[0] == pytest.approx(0.145) and h.at(2.5 + h.descent_s())[0] == pytest.approx(0.065)
