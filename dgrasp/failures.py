@@ -27,6 +27,7 @@ class Failure(str, Enum):
     ERROR = "error"
     PLANNER_ERROR = "planner_error"  # last: a reason's place sets its colour in the figures (keep the others')
     NEVER_SEEN = "never_seen"  # after the others: a reason's place sets its colour
+    PLAN_ABANDONED = "plan_abandoned"
 
     @property
     def meaning(self) -> str:
@@ -59,6 +60,8 @@ MEANINGS = {
     "failed on the trial's state; the trial ended there and keeps what it measured (the detail names the error)",
     Failure.NEVER_SEEN: "the observer never saw the object (out of the camera's view or hidden for the whole trial), "
     "so nothing could be predicted or planned",
+    Failure.PLAN_ABANDONED: "a committed plan was given up because the prediction moved (the object would come "
+    "before the gripper was down, or pass beside it), and no new meeting was found before the object got away",
 }
 
 REASONS = tuple(f.value for f in Failure)

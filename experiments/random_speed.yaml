@@ -25,5 +25,7 @@ predictor:
   degree: [0, 1]
   omega: 0
   converge_tol: 0.005
+  detector: cusum      # the belt changes speed: the fit restarts when its innovations say so (off: it never forgets,
+                       # and the intercept controller's plan made before a step is kept until the object has passed)
 evaluate:
   trials: 25

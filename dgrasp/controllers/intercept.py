@@ -14,6 +14,7 @@ end of the transfer instead of descending, or, once down, by lifting back to the
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from dgrasp.controllers.base import (
 )
 from dgrasp.controllers.grasp_frame import SYMMETRY
 from dgrasp.controllers.interface import FollowTrajectory, Perceive, SetGripper, StepResult
+from dgrasp.controllers.provisional import PROVISIONAL_MARGIN, ConvergenceGate
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
@@ -62,9 +64,9 @@ class InterceptController(PhaseController):
         self.schedule: CloseSchedule | None = None  # when to close, from entering WAITING
         self.lift = None
         self.replan_due = ""  # why the committed plan no longer holds ("": it does)
+        self.drift = None  # the latest prediction's view of the committed plan when it broke (replan.Drift)
         self.start_q = None  # joints a re-plan starts from (None: the pre-grasp pose)
         self.checked = -1  # observations when the plan was last checked
-        self._converged_at = (-1, False)  # (predictor.n, predictor.converged()) of the last test
 
     def handlers(self):
         return {
@@ -86,6 +88,7 @@ class InterceptController(PhaseController):
             return None
         self.hold_q = np.asarray(robot.q_pregrasp, dtype=float)
         self.planner = self._planner(robot)
+        self.gate = ConvergenceGate(self.predictor, self._reachable, self.spec.planner.provisional)
         return self.act(first)
 
     @property
@@ -94,10 +97,12 @@ class InterceptController(PhaseController):
         return self.plan is not None and self.start_q is None
 
     def gave_up(self) -> Failure:
-        """Never converged; candidates refused by their IK budget in some pass (the time it wasted is the cause of
-        what followed); or no intercept in time."""
+        """Never converged; a committed plan given up and never replaced; candidates refused by their IK budget in
+        some pass (the time it wasted is the cause of what followed); or no intercept in time."""
         if np.isnan(self.t_converged):
             return Failure.NOT_CONVERGED
+        if self.plan is not None:
+            return Failure.PLAN_ABANDONED
         if self.last_reason.startswith("ik_timeout") or self.robot.ledger.timeouts:
             return Failure.IK_TIMEOUT
         return Failure.NO_FEASIBLE_INTERCEPT
@@ -131,24 +136,18 @@ class InterceptController(PhaseController):
         self.phase = Phase.OBSERVING
         return True
 
-    def _converged(self) -> bool:
-        """predictor.converged(), tested once per observation: it changes only when an observation arrives, and
-        the test (the prediction and its standard error over the horizon) costs more than a physics step."""
-        p = self.predictor
-        if self._converged_at[0] != p.n:
-            self._converged_at = (p.n, p.converged())
-        return self._converged_at[1]
-
     def _observing(self, t: float, out: list) -> bool:
         p = self.predictor
-        if p.n == self.observed or not self._converged():
-            self.observed = p.n if self._converged() else self.observed
+        if p.n == self.observed or not self.gate.ready():
+            self.observed = p.n if self.gate.ready() else self.observed
             if t >= self.spec.planner.horizon:
                 self.finish(self.gave_up(), self.last_reason or "no intercept within the planning horizon")
             return True
         self.observed = p.n
         self.converged_at(t)
         self.planner.yaw_offset = self.yaw_offset(p.predict)
+        extra = PROVISIONAL_MARGIN if self.gate.provisional else 0.0  # time down at the point to follow its moves
+        self.planner.margin = self.spec.planner.margin + extra
         plan = self.planner.plan(t, p.predict)
         self.count_plan(plan.candidates, plan.wall_s)
         self.last_reason = plan.reason
@@ -186,7 +185,7 @@ class InterceptController(PhaseController):
             self._check(self.motion_end + self.plan.payload.descent.duration)
             return True
         if self.replan_due:
-            return self._replan()
+            return False if self._shift(t, out) else self._replan()
         self.phase = Phase.DESCENDING
         self._follow(self.plan.payload.descent.motion, t, out)
         return False
@@ -229,7 +228,8 @@ class InterceptController(PhaseController):
 
     def _waiting(self, t: float, out: list) -> bool:
         refiner = self.refiner
-        move = refiner.refine(t, self.hold_q, moving=t < self.motion_end, t_gripper=self.schedule.lead)
+        lead, provisional = self.schedule.lead, self.gate.provisional
+        move = refiner.refine(t, self.hold_q, moving=t < self.motion_end, t_gripper=lead, provisional=provisional)
         if move is not None:
             motion, start = move
             self._follow(motion, start, out)
@@ -255,13 +255,36 @@ class InterceptController(PhaseController):
         if self.replans >= spec.planner.max_replans or p.n == self.checked or p.fit_n < p.min_observations:
             return bool(self.replan_due)
         self.checked = p.n
-        c = self.plan.chosen
-        guess = self.refiner.t_arrive if self.phase == Phase.WAITING else c.t
-        lead = self.schedule.lead if self.phase == Phase.WAITING else self.t_gripper
-        seen = drift(p.predict, c.xy, guess, ready, lead, lateral_tolerance(spec), LATE_CLOSE)
+        c, waiting = self.plan.chosen, self.phase == Phase.WAITING
+        point, guess = (self.refiner.point, self.refiner.t_arrive) if waiting else (c.xy, c.t)  # where the hand is
+        lead = self.schedule.lead if waiting else self.t_gripper
+        seen = drift(p.predict, point, guess, ready, lead, lateral_tolerance(spec), LATE_CLOSE)
+        if seen.sideways and self.phase == Phase.MOVING and self.gate.provisional:
+            return False  # a provisional path moves sideways as it settles: the waiting hand follows it
         if seen.broken and float(p.uncertainty(np.array([seen.t_arrive]))[0]) <= CHECK_STD:
-            self.replan_due = seen.broken
+            self.replan_due, self.drift = seen.broken, seen
         return bool(self.replan_due)
+
+    def _shift(self, t: float, out: list) -> bool:
+        """The path now passes beside the waiting point but the object still comes when planned: at the hover
+        height, move to where the path now crosses and wait there for the same arrival (a re-plan from here,
+        charged). False when the move would not be down in time (a full re-plan follows)."""
+        seen, c = self.drift, self.plan.chosen
+        if seen is None or not seen.sideways:
+            return False
+        before = self.robot.ledger.charged_s
+        reach = self.robot.reach(np.asarray(seen.crossing, dtype=float), self.plan.payload.yaw, q_start=self.hold_q)
+        start = t + self.robot.ledger.charged_s - before
+        ready = start + reach.duration + self.t_gripper + self.spec.planner.margin
+        if not reach.feasible or not ready <= seen.t_arrive:
+            return False
+        chosen = replace(c, t=float(seen.t_arrive), xy=(float(seen.crossing[0]), float(seen.crossing[1])))
+        self.plan = replace(self.plan, chosen=chosen, payload=reach.payload)
+        self.replans += 1
+        self.replan_due, self.drift = "", None
+        self.report(Committed(t, chosen.t, chosen.xy, self.predictor.predict, ((chosen.t, *chosen.xy, True),)))
+        self._follow(reach.payload.transfer.motion, start, out)
+        return True
 
     def _replan(self) -> bool:
         """At a hover pose: plan again from these joints (the next observing pass, charged as any)."""
@@ -274,8 +297,8 @@ class InterceptController(PhaseController):
         """Down at the grasp point, the object will not come between the fingers: rise to the hover height (a
         charged vertical move), then re-plan there."""
         before = self.robot.ledger.charged_s
-        c, z = self.plan.chosen, self.plan.payload.target[2]
-        up = self.robot.plan_vertical(self.hold_q, c.xy, z, self.spec.arm.hover, self.plan.payload.yaw)
+        z = self.plan.payload.target[2]
+        up = self.robot.plan_vertical(self.hold_q, self.refiner.point, z, self.spec.arm.hover, self.plan.payload.yaw)
         if not up.ok:
             self.replan_due = ""
             return True
@@ -288,6 +311,11 @@ class InterceptController(PhaseController):
         if self.start_q is None:
             return self.robot.reach(xy, yaw)
         return self.robot.reach(xy, yaw, q_start=self.start_q)
+
+    def _reachable(self, points: np.ndarray, ts: np.ndarray) -> np.ndarray:
+        """Which predicted points (robot frame, at times ts) lie in the t_pose table's reach and the workspace."""
+        yaws = np.full(len(ts), PREGRASP_YAW)
+        return np.isfinite(self._t_pose_xy(points, yaws)) & self.planner.in_workspace(points, ts)
 
     def _t_pose_xy(self, points, yaws):
         return from_here(self.robot.t_pose.at, self.start_q)(points, yaws)
@@ -304,7 +332,7 @@ class InterceptController(PhaseController):
             self.report(Settled())  # the recorder ends the trial here if the object is not between the fingers
             before = self.robot.ledger.charged_s
             z = grasp.target[2]
-            xy = self.plan.chosen.xy
+            xy = self.refiner.point  # where the waiting hand was when it closed
             q = self.robot.joint_positions()
             self.lift = self.robot.plan_vertical(q, xy, z, z + self.spec.arm.lift_height, grasp.yaw)
             self.stage, self.until = "planning lift", t + self.robot.ledger.charged_s - before

@@ -9,6 +9,7 @@ from dgrasp.planning.interception import arrival_time
 
 REFINE_WINDOW = 0.5  # arrival-time refinement searches ± this around the current estimate (s)
 MAX_CORRECTIONS = 3  # gripper shifts while waiting for the object
+PROVISIONAL_CORRECTIONS = 20  # while the prediction is provisional (an auto ω not yet stable): it is expected to move
 CORRECT_TOL = 0.0015  # shift the gripper when the predicted crossing point is this far from it (m)
 ARRIVAL_DT = 0.002  # s: the refinement's search step
 WIDE_WINDOW = 3.0  # s: the search when the arrival is at the edge of REFINE_WINDOW
@@ -22,17 +23,21 @@ class ArrivalRefiner:
         self.t_arrive, self.point = t_arrive, np.asarray(point, dtype=float)
         self.seen = -1
         self.corrections = 0
+        self.provisional_shifts = 0  # corrections made on a provisional prediction (not held against the cap)
         self.t_arrival_refined = float("nan")
 
-    def refine(self, t: float, hold_q: np.ndarray, moving: bool, t_gripper: float):
-        """After a new observation: the latest predicted arrival; a shift if the crossing point moved and it fits."""
+    def refine(self, t: float, hold_q: np.ndarray, moving: bool, t_gripper: float, provisional: bool = False):
+        """After a new observation: the latest predicted arrival; a shift if the crossing point moved, it fits and
+        fewer than MAX_CORRECTIONS were made on a settled prediction (PROVISIONAL_CORRECTIONS on a `provisional`
+        one, which is expected to move)."""
         if not self.spec.planner.refine_arrival or self.predictor.n == self.seen:
             return None
         self.seen = self.predictor.n
         predict = self.predictor.predict
         self.t_arrive = arrival(predict, self.point, self.t_arrive)
         crossing = np.asarray(predict(np.array([self.t_arrive])))[0]
-        if self.corrections >= MAX_CORRECTIONS or np.linalg.norm(crossing - self.point) <= CORRECT_TOL or moving:
+        cap = PROVISIONAL_CORRECTIONS if provisional else self.provisional_shifts + MAX_CORRECTIONS
+        if self.corrections >= cap or np.linalg.norm(crossing - self.point) <= CORRECT_TOL or moving:
             return None
         ledger = self.robot.ledger
         before = ledger.charged_s
@@ -41,6 +46,7 @@ class ArrivalRefiner:
         if not (move.ok and start + move.duration < self.t_arrive - t_gripper):
             return None
         self.point, self.corrections = crossing, self.corrections + 1
+        self.provisional_shifts += provisional
         self.t_arrive = arrival(predict, self.point, self.t_arrive)
         return move.motion, start
 

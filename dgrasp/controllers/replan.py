@@ -30,6 +30,7 @@ class Drift:
     t_arrive: float
     crossing: np.ndarray
     broken: str = ""
+    sideways: bool = False  # broken because the path passes beside the point (the arrival time still holds)
 
 
 def lateral_tolerance(spec) -> float:
@@ -49,7 +50,7 @@ def drift(predict, point, t_planned: float, ready: float, t_gripper: float, tole
     crossing = np.asarray(predict(np.array([t_arrive])))[0]
     miss = float(np.linalg.norm(crossing - point))
     if miss > tolerance:
-        return Drift(t_arrive, crossing, f"the predicted path passes {miss * 1000:.0f} mm from the grasp point")
+        return Drift(t_arrive, crossing, f"the predicted path passes {miss * 1000:.0f} mm from the grasp point", True)
     waits = resting(predict, (t_arrive + ready + t_gripper) / 2, max(ready + t_gripper - t_arrive, 0.0) / 2)
     if t_arrive - t_gripper < ready - slack and not waits:  # early, and gone again before the fingers close
         early = ready - (t_arrive - t_gripper)

@@ -278,16 +278,18 @@ class PathPredictor:
         change = float(np.max(np.linalg.norm(moved, axis=-1)))
         self._streak = min(self._streak + 1, self.converge_count) if change < self.converge_tol else 0
 
-    def converged(self) -> bool:
-        """True when the prediction over the horizon has settled (see the class docstring)."""
+    def converged(self, provisional: bool = False) -> bool:
+        """True when the prediction over the horizon has settled (see the class docstring). `provisional`: all
+        but the stability of an auto ω (the fit has settled on the latest estimate, which may still move)."""
+        omega_ok = provisional or not self.auto or self._omega_streak >= self.omega_stable
         ok = (
             self._fitters is not None
             and self.effective_n() >= self.min_observations
             and self._streak >= self.converge_count
-            and (not self.auto or self._omega_streak >= self.omega_stable)
+            and omega_ok
             and (self.converge_std is None or self._memory_full() or self._std_ok())
         )
-        if ok:
+        if ok and not provisional:
             self.settling = False
         return ok
 

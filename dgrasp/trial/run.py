@@ -131,9 +131,14 @@ def _world_failure(exc, controller: Controller) -> tuple[Failure, str]:
     if exc.reason == "diverged":
         return Failure.DIVERGED, exc.detail
     if not controller.committed:
-        return controller.gave_up(), f"the object left the table before an intercept was found ({exc.detail})"
+        failure = controller.gave_up()
+        if failure == Failure.PLAN_ABANDONED:
+            return failure, f"the object left the table after the plan was given up, none replacing it ({exc.detail})"
+        return failure, f"the object left the table before an intercept was found ({exc.detail})"
     if controller.phase == Phase.LIFTING:
         return Failure.DROPPED, f"the object left the table during the lift ({exc.detail})"
+    if controller.phase == Phase.WAITING:
+        return Failure.MISSED, f"the object passed the waiting gripper and left the table ({exc.detail})"
     return Failure.MISSED, f"the object left the table ({exc.detail})"
 
 

@@ -688,3 +688,20 @@ def test_the_batch_absorb_is_the_recursion(lam, oscillation, degree, omega):
     assert batch.weight == pytest.approx(recursion.weight, rel=1e-12)
     with pytest.raises(ValueError, match="reset state"):
         batch.update_all(t, x, y)
+
+
+def test_a_provisional_convergence_needs_all_but_a_stable_omega():
+    """On a sinusoid with ω estimated, the fit settles on each new estimate before the estimates agree: converged
+    (provisional=True) comes first, converged() once the estimate is stable; with ω given, both at once."""
+    t = np.arange(0.0, 6.0, 1 / 60)
+    x, y = 0.6 + 0.08 * np.sin(1.5 * t), 0.6 - 0.3 * t
+    first = {}
+    for omega in ("auto", 1.5):
+        pred = PathPredictor(degree=(0, 1), omega=omega, oscillation="x", converge_tol=0.005)
+        for ti, xi, yi in zip(t, x, y, strict=True):
+            pred.update(ti, xi, yi)
+            for provisional in (True, False):
+                if pred.converged(provisional=provisional):
+                    first.setdefault((omega, provisional), ti)
+    assert first[("auto", True)] < first[("auto", False)]
+    assert first[(1.5, True)] == first[(1.5, False)]

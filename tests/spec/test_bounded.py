@@ -18,6 +18,7 @@ from dgrasp.motion.odometry import base_motion
 from dgrasp.predict.configure import convergence_warning
 from dgrasp.spec import SpecError, validate_spec
 from dgrasp.spec.base_section import BaseSpec
+from dgrasp.spec.controller_section import PlannerSpec, TrackSpec
 from dgrasp.spec.object_section import ObjectSpec
 from dgrasp.spec.path_section import PATH_MODELS, ROBOT_BASE_XY, PoseSpec
 from dgrasp.spec.profile_section import PROFILE_MODELS
@@ -26,11 +27,9 @@ from dgrasp.spec.schema import (
     EvaluateSpec,
     GripperSpec,
     ObserverSpec,
-    PlannerSpec,
     PredictorSpec,
     SceneSpec,
     SimSpec,
-    TrackSpec,
 )
 from dgrasp.trial.env import trial_rng
 

@@ -85,3 +85,39 @@ def test_an_object_that_arrives_early_and_rests_at_the_point_is_waited_for():
     assert seen.broken == "" and seen.t_arrive < 1.0
     passing = belt(0.1, y0=0.55)  # arrives at 1.0 s too, but moves on: broken as before
     assert "before the gripper can close" in drift(passing, (0.6, 0.45), 2.5, 2.1, 0.3, 0.011, 0.05).broken
+
+
+@pytest.mark.sim
+def test_a_plan_given_up_and_never_replaced_says_so():
+    """Without the change detector the fit of trial 0 never forgets the slow belt: the committed plan is given up
+    when the object would come before the gripper is down, no new plan converges, and the object leaves the table.
+    That is `plan_abandoned`, not `no_feasible_intercept` (a plan was found) nor `missed` (nothing closed)."""
+    from dgrasp.trial.run import run_trial
+
+    row = run_trial(load_spec(EXPERIMENTS / "profiles.yaml", ["predictor.detector=off"]), 0)
+    assert not row.success and row.failure_reason == "plan_abandoned", row.detail
+    assert "after the plan was given up" in row.detail and row.plans >= 1 and not math.isnan(row.t_converged)
+
+
+def test_a_path_beside_the_point_is_a_sideways_drift_and_an_early_one_is_not():
+    beside = drift(belt(0.1, x=0.62), (0.6, 0.45), 2.5, ready=2.1, t_gripper=0.3, tolerance=0.011, slack=0.05)
+    early = drift(belt(0.3), (0.6, 0.45), 2.5, ready=2.1, t_gripper=0.3, tolerance=0.011, slack=0.05)
+    assert beside.sideways and beside.crossing == pytest.approx((0.62, 0.45), abs=1e-3)
+    assert early.broken and not early.sideways
+
+
+@pytest.mark.sim
+def test_a_sinusoid_whose_frequency_is_still_estimated_is_caught_on_a_provisional_plan():
+    """experiments/sinusoidal.yaml at 0.3 m/s, ω estimated: the estimate is stable only after the object has left
+    the arm's reach (3.2 s median), so waiting for it grasps nothing; the plan made on the provisional estimate,
+    refined while the hand waits, grasps it."""
+    from dgrasp.trial.run import run_trial
+
+    spec = load_spec(EXPERIMENTS / "sinusoidal.yaml", ["path.speed=0.3", "controller.type=intercept"])
+    waiting = load_spec(
+        EXPERIMENTS / "sinusoidal.yaml", ["path.speed=0.3", "controller.type=intercept", "planner.provisional=false"]
+    )
+    provisional, waited = run_trial(spec, 0), run_trial(waiting, 0)
+    assert provisional.success, provisional.detail
+    assert provisional.t_converged < provisional.t_intercept - 1.0
+    assert not waited.success and waited.failure_reason == "no_feasible_intercept"
