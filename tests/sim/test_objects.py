@@ -57,6 +57,38 @@ def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
         np.testing.assert_array_equal(trajectory(used, 200), trajectory(new, 200))
 
 
+def _probed_rod(radius: float, height: float) -> tuple[float, float]:
+    """A rod (m) set upright on a floor and left to settle 1.5 s, then probed for its rest pose (sim/objects.py,
+    _stable_pose): the z component of its up axis before and after the probe."""
+    from dgrasp.sim.objects import _stable_pose, new_client, quaternion_matrix
+
+    client = new_client()
+    try:
+        client.setGravity(0, 0, -9.81)
+        client.setTimeStep(1 / 240)
+        floor = client.createCollisionShape(client.GEOM_BOX, halfExtents=[1, 1, 0.05])
+        client.createMultiBody(0, floor, -1, [0, 0, -0.05])
+        shape = client.createCollisionShape(client.GEOM_CYLINDER, radius=radius, height=height)
+        body = client.createMultiBody(0.1, shape, -1, [0, 0, height / 2 + 0.001])
+        for _ in range(360):
+            client.stepSimulation()
+        settled = client.getBasePositionAndOrientation(body)
+        probed = _stable_pose(client, body)
+    finally:
+        client.disconnect()
+    return float(quaternion_matrix(settled[1])[2, 2]), float(quaternion_matrix(probed[1])[2, 2])
+
+
+def test_a_balance_a_spin_topples_is_not_taken_for_a_rest_pose_and_a_stable_one_is_kept():
+    """A 4 mm rod 10 cm tall stands upright on the floor after settling, but a 1 rad/s spin about a horizontal axis
+    (as the belt's start gives) topples it: its rest pose is lying down. A squat cylinder comes back from every spin
+    and keeps its settled pose."""
+    upright, probed = _probed_rod(0.002, 0.10)
+    assert upright > 0.999 and abs(probed) < 0.1
+    upright, probed = _probed_rod(0.02, 0.03)
+    assert upright > 0.999 and probed == upright
+
+
 def test_the_world_grasps_the_cuboid_across_its_narrow_side():
     from dgrasp.sim.objects import object_grasp
 
