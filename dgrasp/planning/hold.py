@@ -5,9 +5,9 @@ Frames and units: the object frame of dgrasp/planning/grasp.py (z up, the centre
 radians, newtons, kilograms. A grasp closes two fingers along the unit vector u = (cos angle, sin angle, 0) through
 the origin with the grasp frame at height z. A finger's inner face is flat and vertical (a Finger: 2 half_width
 wide across the closing line, from `below` under z up to `above` over it). The hold is judged on PAD, a 16 mm
-square about the grasp frame: judged on the Panda's whole collision face (FINGER, by which dgrasp/planning/grasp.py
-times the close) it chose worse directions on unseen random_urdfs (126, 178 and 610 went from 10/10 to 0/10 for the
-waiting hand; not diagnosed further). Each face is sampled every FACE_STEP; a ray from each point runs inward along
+square about the grasp frame; dgrasp/planning/grasp.py times the close by FINGER, the same width over the finger's
+whole height (judged on a 29 mm-wide face the hold chose worse directions: random_urdf 126, 178 and 610 went from
+10/10 to 0/10 for the waiting hand). Each face is sampled every FACE_STEP; a ray from each point runs inward along
 the closing line onto every convex piece. The face stops where the outermost ray meets material; the rays within
 CONTACT_TOL of it are its contact patch. Where the outermost material lies inside the face's outline it touches the
 flat face (a vertex, an edge or a parallel face): the contact normal n is the finger's; on the outline the face's
@@ -62,10 +62,13 @@ class Finger:
         return self.below + self.above
 
 
-# The Panda's finger as PyBullet collides it (dgrasp/sim/robots.py, finger_footprint and fingertip_depth): the hull
-# of franka_panda/meshes/collision/finger.obj, 21 mm wide, its tip 7.2 mm under panda_grasptarget and its inner face
-# vertical (within 2.5 mm) 54 mm up to the hand, plus the 4 mm collision margin all round.
-FINGER = Finger(half_width=0.0145, below=0.0112, above=0.0504)
+# The Panda's finger as PyBullet collides it (dgrasp/sim/robots.py, fingertip_depth): its face from the tip, 11.2 mm
+# under panda_grasptarget, 50.4 mm up, and 16 mm of its width across the closing line. The hull of
+# franka_panda/meshes/collision/finger.obj is 21 mm wide, but its edges are chamfered: material 10 mm off the
+# closing line meets the finger's side, not its face (random_urdf contacts in the sim), and timed by the 21 mm
+# (or 29 mm, with a 4 mm margin) the close of both controllers ended where lobes the fingers pass beside begin,
+# and they lifted before the pads reached the waist between the lobes (0/10 on unseen objects; 16 mm: 9-10/10).
+FINGER = Finger(half_width=0.008, below=0.0112, above=0.0504)
 PAD = Finger(half_width=0.008, below=0.008, above=0.008)  # the face the hold is judged on (see above)
 
 

@@ -199,3 +199,18 @@ def test_the_intercept_controller_grasps_a_cube_it_dropped_on_the_turntable():
 
     result = run_trial(load_spec(EXPERIMENTS / "circular.yaml", ["path.speed=0.3"]), 18)
     assert result.success and result.yaw_error < 3.0
+
+
+def test_lobes_beside_the_fingers_leave_the_grip_and_the_close_to_the_waist_between_them():
+    """An H seen from above: a 2 cm waist across the closing line, 1.8 cm along the motion, between two 5.5 cm lobes
+    that start 9 mm off the closing line. The Panda finger's face (16 mm of its chamfered 21 mm hull) passes between
+    the lobes and meets the waist: timed by the lobes (a 21 or 29 mm face), the fingers of both controllers lifted
+    before they touched it and dropped it (random_urdfs with such lobes, 0/10)."""
+    from dgrasp.planning.grasp import grip_width
+
+    h = [box(-0.01, 0.01, -0.009, 0.009), box(-0.0275, 0.0275, 0.009, 0.03), box(-0.0275, 0.0275, -0.03, -0.009)]
+    assert FINGER.half_width < 0.009
+    assert grip_width(h, 0.0, 0.02) == pytest.approx(0.02)
+    s, reach = np.array(sweep_reach(h, 0.0, z_low=0.01)).T
+    assert reach[np.argmin(np.abs(s))] == pytest.approx(0.01)
+    assert reach[np.abs(s) >= 0.009 + FINGER.half_width] == pytest.approx(0.0275)
