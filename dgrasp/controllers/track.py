@@ -29,6 +29,7 @@ from dgrasp.controllers.base import (
     TrialView,
 )
 from dgrasp.controllers.grasp_frame import (
+    SYMMETRY,
     Carry,
     HeightSchedule,
     Target,
@@ -100,7 +101,9 @@ class TrackController(PhaseController):
         self.robot = robot
         if not self.take_grasp(robot, to_grip=True):  # held centred, the pads touch where they first meet material
             return None
-        self.period = math.pi  # the cube too closes across its motion: a lag along it then costs no finger on its top
+        # closing across the motion (a lag along it then puts no finger on a cube's top); a cube's other quarter
+        # turn only where the wrist cannot hold that yaw (it lags more than an eighth of a turn)
+        self.period = SYMMETRY if self.grasp.symmetric else math.pi
         self.servo = Servo(robot, robot.q_pregrasp)
         tr, arm = self.cfg, self.spec.arm
         self.height = HeightSchedule(
@@ -274,7 +277,9 @@ class TrackController(PhaseController):
             return True
         position, quaternion = self.robot.forward(self.robot.joint_positions())
         yaw = grasp_yaw(quaternion)
-        target_yaw = nearest_equivalent(target.yaw, yaw, self.period)  # any quarter turn grasps the cube
+        target_yaw = nearest_equivalent(target.yaw, yaw, math.pi)
+        if abs(target_yaw - yaw) > self.period / 2:  # the wrist cannot hold it: a cube's nearer quarter turn
+            target_yaw = nearest_equivalent(target.yaw, yaw, self.period)
         error = target.xyz - position
         if self.carry is None:
             self.error = float(np.hypot(*error[:2]))
@@ -337,7 +342,7 @@ class TrackController(PhaseController):
         m = self.predictor.motion(t)
         if self.yaws is not None and self._offset_at != self.predictor.n:  # new observations: a new estimate
             self.offset, self._offset_at = self.yaw_offset(self.predictor.predict), self.predictor.n
-        yaw = nearest_equivalent(m.heading + self.offset, self.yaw, self.period)
+        yaw = nearest_equivalent(m.heading + self.offset, self.yaw, math.pi)
         return Target(np.array([*m.xy, z]), np.array([*m.velocity, vz]), yaw, m.heading_rate)
 
     def _in_workspace(self, xyz: np.ndarray, t: float) -> bool:
