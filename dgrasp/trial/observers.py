@@ -138,12 +138,12 @@ class CameraObserver(_Observer):
 
     def _views(self, world):
         """The object's rendered views (dgrasp/sim/views.py), by which a sighting's top-face centre becomes the body's
-        origin; None for the cube (its top is above its centre), an object that no grasp fits, and a camera that sees
-        none of its views."""
-        from dgrasp.planning.grasp import Grasp
+        origin; None for the cube (its top is above its centre) and a camera that sees none of its views. Seeing
+        does not depend on grasping: an object no grasp holds has its views too."""
+        from dgrasp.sim.objects import model_of
         from dgrasp.sim.views import object_views
 
-        if not isinstance(world.grasp, Grasp) or world.grasp.symmetric:
+        if model_of(world.spec.object.shape).symmetric:
             return None
         return object_views(world, self.camera, self.surfaces)
 
