@@ -37,7 +37,7 @@ from dgrasp.controllers.provisional import PROVISIONAL_MARGIN, ConvergenceGate
 from dgrasp.controllers.refine import ArrivalRefiner
 from dgrasp.controllers.replan import drift, from_here, lateral_tolerance
 from dgrasp.failures import Failure
-from dgrasp.planning.closing import CloseSchedule, close_schedule, turning_lag
+from dgrasp.planning.closing import CloseSchedule, centre_need, close_schedule, turning_lag
 from dgrasp.planning.interception import InterceptPlan, InterceptPlanner
 from dgrasp.planning.plans import PREGRASP_YAW
 from dgrasp.planning.trapezoid import gripper_close_time
@@ -86,6 +86,9 @@ class InterceptController(PhaseController):
         self.robot = robot
         if not self.take_grasp(robot, to_grip=True):  # the planner keeps time for the longest close (to the grip)
             return None
+        need, g = centre_need(self.grasp.sweep), self.spec.gripper  # or to the span at the point, when narrower
+        if not self.grasp.symmetric and 0 < need < g.max_opening:
+            self.t_gripper = max(self.t_gripper, gripper_close_time(g.max_opening, need, g.velocity))
         self.hold_q = np.asarray(robot.q_pregrasp, dtype=float)
         self.planner = self._planner(robot)
         self.gate = ConvergenceGate(self.predictor, self._reachable, self.spec.planner.provisional)

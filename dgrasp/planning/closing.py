@@ -2,9 +2,10 @@
 
 The hand waits at the grasp point; the object passes along the grasp frame's x axis, across the closing line. Its
 material sweeps past the finger pads: the grasp's `sweep` (dgrasp.planning.grasp.sweep_reach) gives, for each position s
-along the motion (object frame, m), how far that material reaches along the closing line on either side. The
-fingers close at a constant rate and hold the object where they first touch it. `close_schedule` picks the start
-whose first touch is nearest the grasp point's arrival: at the arrival itself when the closing fingers clear
+along the motion (object frame, m), half the span of that material along the closing line (the pad that touches
+first pushes material off the line across to the other, so the pads hold it at a gap of its span). The fingers
+close at a constant rate and hold the object where they close on that span ("touch" below). `close_schedule` picks
+the start whose first touch is nearest the grasp point's arrival: at the arrival itself when the closing fingers clear
 everything that passes before it (a box, a cylinder, the duck: then it is the width's t_gripper; a T whose bar
 leads: the bar's grip), otherwise just before or after it, on the material there (a T whose crossbar leads: its
 trailing edge). Timed by the width alone, the pads of a waisted object reach it only after it has gone on; timed by
@@ -51,6 +52,16 @@ def turning_lag(width: float, velocity: float, yaw_rate: float) -> float:
     later keeps them clear of the cube until alignment for yaw errors up to YAW_MARGIN; they touch just after it.
     """
     return width * YAW_MARGIN / velocity if abs(yaw_rate) > TURNING else 0.0
+
+
+def centre_need(sweep) -> float:
+    """The pads' gap (m) at which they close on the material at the grasp point (s = 0): the span of the sweep's
+    sample there; 0 without a sweep. The waiting hand keeps this close's time: the farther side's reach (the grip)
+    can be shorter, and a plan that kept only that broke as the close came due (random_urdf 722, 443)."""
+    if not sweep:
+        return 0.0
+    s, reach = np.array(sweep, dtype=float).T
+    return float(2 * reach[int(np.argmin(np.abs(s)))])
 
 
 def close_schedule(sweep, speed: float, leading: int, opening: float, velocity: float) -> CloseSchedule | None:

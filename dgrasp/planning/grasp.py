@@ -230,10 +230,13 @@ def grip_width(parts, angle: float, z: float, finger: Finger = FINGER) -> float:
 def sweep_reach(
     parts, angle: float, z_low: float, step: float = SWEEP_STEP, finger: Finger = FINGER
 ) -> tuple[tuple[float, float], ...]:
-    """(s, reach) pairs: for positions s along the motion axis (m, object frame, a grid through 0), the farthest
-    reach along the closing line (m, either side) of the material within finger.half_width of s along the motion,
-    from every convex piece clipped to the height the fingers' faces cover, from `z_low` (the fingertips) up
-    finger.height (what lies lower passes beneath them); 0 where there is none."""
+    """(s, reach) pairs: for positions s along the motion axis (m, object frame, a grid through 0), half the span
+    along the closing line (m) of the material within finger.half_width of s along the motion, from every convex
+    piece clipped to the height the fingers' faces cover, from `z_low` (the fingertips) up finger.height (what lies
+    lower passes beneath them); 0 where there is none. Half the span, not the farther side's reach: the pads hold
+    material off the closing line when their gap is its span (the first to touch pushes it across the carrier to
+    the other); timed by the farther side, the pads close that much later, and on a passing object the near side's
+    pad meets it only after it has gone on (random_urdf 136, 492, 545: the second pad never touched)."""
     c = np.array([math.cos(angle), math.sin(angle)])
     m = np.array([-c[1], c[0]])
     sections = [slab(p, z_low, z_low + finger.height) for p in parts]
@@ -242,9 +245,11 @@ def sweep_reach(
     extent = max((float(np.abs(p @ m).max()) for p in polygons), default=0.0) + finger.half_width
     n = math.ceil(extent / step)
     s = np.arange(-n, n + 1) * step
-    reach = np.zeros(len(s))
+    hi, lo = np.full(len(s), -np.inf), np.full(len(s), np.inf)
     for polygon in polygons:
-        reach = np.maximum(reach, _band_reach(polygon @ m, polygon @ c, s, finger.half_width))
+        top, bottom = _band_span(polygon @ m, polygon @ c, s, finger.half_width)
+        hi, lo = np.maximum(hi, top), np.minimum(lo, bottom)
+    reach = np.where(hi >= lo, (hi - lo) / 2, 0.0)
     return tuple(zip(s.tolist(), reach.tolist(), strict=True))
 
 
@@ -263,18 +268,21 @@ def slab(points, z_lo: float, z_hi: float) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _band_reach(pm: np.ndarray, pc: np.ndarray, s: np.ndarray, half: float) -> np.ndarray:
-    """max |c| over a convex polygon (vertex coordinates pm along the motion, pc along the closing line) within
-    `half` of each s along the motion (0 where it is not): at a vertex inside the band or where an edge crosses
-    one of the band's two lines."""
+def _band_span(pm: np.ndarray, pc: np.ndarray, s: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]:
+    """(max c, min c) over a convex polygon (vertex coordinates pm along the motion, pc along the closing line, m)
+    within `half` of each s along the motion (−inf, +inf where it is not): at a vertex inside the band or where an
+    edge crosses one of the band's two lines."""
     inside = np.abs(pm[None, :] - s[:, None]) <= half
-    best = np.where(inside, np.abs(pc)[None, :], 0.0).max(axis=1)
+    hi = np.where(inside, pc[None, :], -np.inf).max(axis=1)
+    lo = np.where(inside, pc[None, :], np.inf).min(axis=1)
     qm, qc = np.roll(pm, -1), np.roll(pc, -1)
     for line in (s - half, s + half):
         u = (line[:, None] - pm[None, :]) / np.where(qm != pm, qm - pm, np.inf)[None, :]
         crossing = (u >= 0) & (u <= 1) & (qm != pm)[None, :]
-        best = np.maximum(best, np.where(crossing, np.abs(pc + u * (qc - pc)), 0.0).max(axis=1))
-    return best
+        c = pc + u * (qc - pc)
+        hi = np.maximum(hi, np.where(crossing, c, -np.inf).max(axis=1))
+        lo = np.minimum(lo, np.where(crossing, c, np.inf).min(axis=1))
+    return hi, lo
 
 
 def clip_to_band(polygon: np.ndarray, axis: np.ndarray, centre: float, half: float) -> np.ndarray:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from dgrasp.planning.closing import CloseSchedule, close_schedule
+from dgrasp.planning.closing import CloseSchedule, centre_need, close_schedule
 from dgrasp.planning.grasp import SWEEP_STEP, sweep_reach
 from dgrasp.planning.hold import FINGER
 
@@ -47,6 +47,25 @@ def test_a_box_has_a_flat_sweep_and_closes_by_its_width():
         schedule = close_schedule(sweep, SPEED, leading, OPENING, VELOCITY)
         assert schedule.lead == pytest.approx((OPENING - 0.03) / VELOCITY, abs=1e-12)
         assert schedule.contact == pytest.approx(0.0, abs=1e-12)
+
+
+def test_material_off_the_closing_line_is_timed_by_its_span():
+    """A 3 cm box lying 1 cm off the closing line (from −0.5 to +2.5 cm across it): the pads hold it at a 3 cm gap
+    (the first pushes it across to the other), so its sweep and close are those of the centred box, not of one
+    5 cm wide (timed by its farther side, 2.5 cm, the near pad of a waiting hand met random_urdf 136 only after it
+    had gone on)."""
+    centred = sweep_reach([box(-0.015, 0.015, -0.03, 0.03)], 0.0, z_low=0.01)
+    off = sweep_reach([box(-0.005, 0.025, -0.03, 0.03)], 0.0, z_low=0.01)
+    assert np.allclose(np.array(off), np.array(centred))
+    assert close_schedule(off, SPEED, 1, OPENING, VELOCITY) == close_schedule(centred, SPEED, 1, OPENING, VELOCITY)
+
+
+def test_the_span_covers_every_piece_across_the_line():
+    """Two pieces on either side of the closing line, 1 cm and 2 cm out, with a gap between: a span of 3 cm, and a
+    piece on one side only (from 1 to 2 cm) spans 1 cm."""
+    parts = [box(-0.01, -0.005, -0.01, 0.01), box(0.015, 0.02, -0.01, 0.01)]
+    assert max(r for _, r in sweep_reach(parts, 0.0, z_low=0.01)) == pytest.approx(0.015)
+    assert max(r for _, r in sweep_reach([box(0.01, 0.02, -0.01, 0.01)], 0.0, z_low=0.01)) == pytest.approx(0.005)
 
 
 def test_pieces_below_the_fingertips_pass_beneath():
@@ -214,3 +233,12 @@ def test_lobes_beside_the_fingers_leave_the_grip_and_the_close_to_the_waist_betw
     s, reach = np.array(sweep_reach(h, 0.0, z_low=0.01)).T
     assert reach[np.argmin(np.abs(s))] == pytest.approx(0.01)
     assert reach[np.abs(s) >= 0.009 + FINGER.half_width] == pytest.approx(0.0275)
+
+
+def test_the_close_a_waiting_hand_keeps_time_for_is_on_the_span_at_the_point():
+    """A 3 cm box 1 cm off the closing line: the pads close on it at a 3 cm gap (its grip, the farther side's reach,
+    is 5 cm), and the box's schedule starts that close at the arrival; nothing to close on without a sweep."""
+    sweep = sweep_reach([box(-0.005, 0.025, -0.03, 0.03)], 0.0, z_low=0.01)
+    assert centre_need(sweep) == pytest.approx(0.03)
+    assert close_schedule(sweep, SPEED, 1, OPENING, VELOCITY).lead == pytest.approx((OPENING - 0.03) / VELOCITY)
+    assert centre_need(()) == 0.0
