@@ -61,10 +61,11 @@ studies:
   - {out: objects/duck-linear, spec: linear.yaml, grid: ["controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=mesh", "object.urdf=duck_vhacd.urdf"], trials: 25, tier: all}
   - {out: objects/cuboid-circular, spec: circular.yaml, grid: ["controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=cuboid", "object.dims=[0.03,0.06,0.05]"], trials: 25, tier: all}
   - {out: objects/random-linear, spec: linear.yaml, grid: ["object.index=81,122,209,276,361,392,474,559,562,574,640,688,705,735,782,855,876,951,960,998", "controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=random_urdf", "object.scale=0.6"], trials: 25, tier: all}
-  # held-out: 50 random_urdfs no test or study tunes on, drawn by seed 33 from the 1000 less the tuned ones above,
-  # every object.index of tests/ and experiments/, the ones looked at while the grasp's hold criterion was built, and
-  # 168 (its vertices are NaN): tests/test_studies.py draws them again
-  - {out: objects/random-held-out, spec: linear.yaml, grid: ["object.index=1,54,77,126,129,137,146,148,163,165,178,211,239,298,311,334,352,355,358,440,492,518,540,545,547,571,589,601,610,619,626,633,653,655,730,761,763,777,788,814,816,867,886,925,938,939,940,971,978,987", "controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=random_urdf", "object.scale=0.6"], trials: 25, tier: all}
+  # held-out: 50 random_urdfs no test or study tunes on, drawn by seed 34 from the 1000 less the tuned ones above,
+  # every object.index of tests/ and experiments/, the ones looked at while the grasp's hold criterion and the
+  # waiting hand's close were built and checked (seed 33's first draw among them), and 168 (its vertices are NaN):
+  # tests/test_studies.py draws them again
+  - {out: objects/random-held-out, spec: linear.yaml, grid: ["object.index=12,68,114,134,143,147,164,181,183,219,235,270,273,277,279,307,330,354,359,379,389,394,401,412,436,470,515,544,563,591,630,650,656,700,737,757,786,800,803,832,842,859,869,879,888,897,912,916,962,985", "controller.type=intercept,track"], sets: ["path.speed=0.2", "object.shape=random_urdf", "object.scale=0.6"], trials: 25, tier: all}
   - {out: mobile/static, spec: static.yaml, grid: ["controller.type=intercept,track"], trials: 80, tier: all}
   - {out: mobile/approach-0.1, spec: mobile.yaml, grid: ["robot=panda,fetch", "base.wait=false,true", "controller.type=intercept,track"], trials: 25, tier: all}
   - {out: mobile/approach-0.05, spec: mobile.yaml, grid: ["base.wait=false,true", "controller.type=intercept,track"], sets: ["base.velocity=[0.05,0]", "base.start=[-0.175,0]", "base.stop_at=3.5"], trials: 25, tier: all}
