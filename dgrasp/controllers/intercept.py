@@ -63,8 +63,7 @@ class InterceptController(PhaseController):
         self.refiner: ArrivalRefiner | None = None
         self.schedule: CloseSchedule | None = None  # when to close, from entering WAITING
         self.lift = None
-        self.replan_due = ""  # why the committed plan no longer holds ("": it does)
-        self.drift = None  # the latest prediction's view of the committed plan when it broke (replan.Drift)
+        self.drift = None  # how the prediction saw the committed plan when it broke (replan.Drift); None: it holds
         self.start_q = None  # joints a re-plan starts from (None: the pre-grasp pose)
         self.checked = -1  # observations when the plan was last checked
 
@@ -93,6 +92,11 @@ class InterceptController(PhaseController):
         self.planner = self._planner(robot)
         self.gate = ConvergenceGate(self.predictor, self._reachable, self.spec.planner.provisional)
         return self.act(first)
+
+    @property
+    def replan_due(self) -> str:
+        """Why the committed plan no longer holds ("": it does)."""
+        return "" if self.drift is None else self.drift.broken
 
     @property
     def committed(self) -> bool:
@@ -170,7 +174,7 @@ class InterceptController(PhaseController):
 
     def _commit(self, plan: InterceptPlan, t: float, out: list) -> None:
         self.replans += self.plan is not None
-        self.replan_due, self.start_q = "", None
+        self.drift, self.start_q = None, None
         self.plan = plan
         c = plan.chosen
         candidates = tuple((k.t, k.xy[0], k.xy[1], bool(k.feasible)) for k in plan.candidates)
@@ -251,7 +255,7 @@ class InterceptController(PhaseController):
 
     def _check(self, ready: float) -> bool:
         """After a new observation: does the committed grasp still hold, by a prediction certain enough at the
-        arrival (CHECK_STD, from a fit of min_observations at least)? Sets `replan_due` (why not) while re-plans
+        arrival (CHECK_STD, from a fit of min_observations at least)? Sets `drift` (why not) while re-plans
         are left; True when one is due. `ready` is when the gripper is down (s)."""
         p = self.predictor
         spec = self.spec
@@ -265,7 +269,7 @@ class InterceptController(PhaseController):
         if seen.sideways and self.phase == Phase.MOVING and self.gate.provisional:
             return False  # a provisional path moves sideways as it settles: the waiting hand follows it
         if seen.broken and float(p.uncertainty(np.array([seen.t_arrive]))[0]) <= CHECK_STD:
-            self.replan_due, self.drift = seen.broken, seen
+            self.drift = seen
         return bool(self.replan_due)
 
     def _shift(self, t: float, out: list) -> bool:
@@ -273,7 +277,7 @@ class InterceptController(PhaseController):
         height, move to where the path now crosses and wait there for the same arrival (a re-plan from here,
         charged). False when the move would not be down in time (a full re-plan follows)."""
         seen, c = self.drift, self.plan.chosen
-        if seen is None or not seen.sideways:
+        if not seen.sideways:
             return False
         before = self.robot.ledger.charged_s
         reach = self.robot.reach(np.asarray(seen.crossing, dtype=float), self.plan.payload.yaw, q_start=self.hold_q)
@@ -284,7 +288,7 @@ class InterceptController(PhaseController):
         chosen = replace(c, t=float(seen.t_arrive), xy=(float(seen.crossing[0]), float(seen.crossing[1])))
         self.plan = replace(self.plan, chosen=chosen, payload=reach.payload)
         self.replans += 1
-        self.replan_due, self.drift = "", None
+        self.drift = None
         self.report(Committed(t, chosen.t, chosen.xy, self.predictor.predict, ((chosen.t, *chosen.xy, True),)))
         self._follow(reach.payload.transfer.motion, start, out)
         return True
@@ -303,7 +307,7 @@ class InterceptController(PhaseController):
         z = self.plan.payload.target[2]
         up = self.robot.plan_vertical(self.hold_q, self.refiner.point, z, self.spec.arm.hover, self.plan.payload.yaw)
         if not up.ok:
-            self.replan_due = ""
+            self.drift = None
             return True
         self.phase = Phase.MOVING
         self._follow(up.motion, t + self.robot.ledger.charged_s - before, out)

@@ -45,7 +45,6 @@ from dgrasp.predict.configure import predictor_for
 from dgrasp.predict.frame import in_robot_frame
 
 MIN_LEAD = 0.1  # s: the earliest meeting time tried after the decision
-TIP_CLEARANCE = 0.0  # m: the fingertips meet the object no lower than this above its top
 BACK_OFF = 0.015  # m: a descent this far from the object as last seen (the belt changed speed under it) rises again
 FOLLOWABLE = 0.85  # a meeting point is taken only where following the object needs at most this of a joint's limit
 
@@ -121,7 +120,7 @@ class TrackController(PhaseController):
         where the fingertips would meet the object below its top (a tall object, or a grasp low on it: an approach
         that ends beside the object would hit it)."""
         top = self.spec.scene.belt_height + (self.spec.object.size if self.grasp.symmetric else self.grasp.height)
-        clear = top + TIP_CLEARANCE + robot.fingertip_depth - robot.z_grasp
+        clear = top + robot.fingertip_depth - robot.z_grasp  # the fingertips' height above the grasp height
         return max(self.cfg.approach_height, clear)
 
     def handlers(self):

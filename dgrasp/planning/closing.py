@@ -56,8 +56,8 @@ def turning_lag(width: float, velocity: float, yaw_rate: float) -> float:
 
 def centre_need(sweep) -> float:
     """The pads' gap (m) at which they close on the material at the grasp point (s = 0): the span of the sweep's
-    sample there; 0 without a sweep. The waiting hand keeps this close's time: the farther side's reach (the grip)
-    can be shorter, and a plan that kept only that broke as the close came due (random_urdf 722, 443)."""
+    sample there; 0 without a sweep. A waiting hand keeps time for this close as well as for the grip's, which can
+    be shorter."""
     if not sweep:
         return 0.0
     s, reach = np.array(sweep, dtype=float).T

@@ -234,12 +234,7 @@ def sweep_reach(
     along the closing line (m) of the material within finger.half_width of s along the motion, from every convex
     piece clipped to the height the fingers' faces cover, from `z_low` (the fingertips) up finger.height (what lies
     lower passes beneath them); 0 where there is none. Half the span, not the farther side's reach: the pads hold
-    material off the closing line when their gap is its span (the first to touch pushes it across the carrier to
-    the other); timed by the farther side, the pads close that much later, and on a passing object the near side's
-    pad meets it only after it has gone on (random_urdf 136, 492, 545: the second pad never touched). Not solved:
-    material far off the line (547: its span's centre 7.7 mm out) strikes the far pad's side, which is already
-    inside its reach as it arrives (intercept 10/10 timed by the farther side, 0/10 by the span); a waiting hand
-    offset by the span's centre along the closing line would meet both sides at once."""
+    material off the closing line when their gap is its span (the first to touch pushes it across to the other)."""
     c = np.array([math.cos(angle), math.sin(angle)])
     m = np.array([-c[1], c[0]])
     sections = [slab(p, z_low, z_low + finger.height) for p in parts]

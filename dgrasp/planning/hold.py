@@ -6,8 +6,7 @@ radians, newtons, kilograms. A grasp closes two fingers along the unit vector u 
 the origin with the grasp frame at height z. A finger's inner face is flat and vertical (a Finger: 2 half_width
 wide across the closing line, from `below` under z up to `above` over it). The hold is judged on PAD, a 16 mm
 square about the grasp frame; dgrasp/planning/grasp.py times the close by FINGER, the same width over the finger's
-whole height (judged on a 29 mm-wide face the hold chose worse directions: random_urdf 126, 178 and 610 went from
-10/10 to 0/10 for the waiting hand). Each face is sampled every FACE_STEP; a ray from each point runs inward along
+whole height. Each face is sampled every FACE_STEP; a ray from each point runs inward along
 the closing line onto every convex piece. The face stops where the outermost ray meets material; the rays within
 CONTACT_TOL of it are its contact patch. Where the outermost material lies inside the face's outline it touches the
 flat face (a vertex, an edge or a parallel face): the contact normal n is the finger's; on the outline the face's

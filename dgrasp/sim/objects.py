@@ -206,18 +206,24 @@ def obj_vertices(path: Path) -> list[np.ndarray]:
     return [np.array(g, dtype=float) for g in groups if g]
 
 
+def floor_client():
+    """A private client stepping at 240 Hz with gravity and a flat floor whose top is z = 0: where objects settle."""
+    client = new_client()
+    client.setGravity(0, 0, -9.81)
+    client.setTimeStep(1 / 240)
+    floor = client.createCollisionShape(pb.GEOM_BOX, halfExtents=[1, 1, 0.05])
+    client.createMultiBody(0, floor, -1, [0, 0, -0.05])
+    return client
+
+
 @functools.lru_cache(maxsize=64)
 def _rest(obj_json: str, shape: str) -> tuple[tuple[float, ...], float]:
     obj = ObjectSpec.model_validate_json(obj_json)
     model = model_of(shape)
     if not model.settles:
         return (0.0, 0.0, 0.0, 1.0), float(-model.vertices(obj)[:, 2].min())
-    client = new_client()
+    client = floor_client()
     try:
-        client.setGravity(0, 0, -9.81)
-        client.setTimeStep(1 / 240)
-        floor = client.createCollisionShape(pb.GEOM_BOX, halfExtents=[1, 1, 0.05])
-        client.createMultiBody(0, floor, -1, [0, 0, -0.05])
         z0 = float(-model.vertices(obj)[:, 2].min()) + SETTLE_DROP
         body = model.create(client, obj, [0, 0, z0], [0, 0, 0, 1])
         for _ in range(int(SETTLE_S * 240)):

@@ -60,14 +60,10 @@ def test_a_restarted_world_with_a_mesh_steps_as_a_new_one():
 def _probed_rod(radius: float, height: float) -> tuple[float, float]:
     """A rod (m) set upright on a floor and left to settle 1.5 s, then probed for its rest pose (sim/objects.py,
     _stable_pose): the z component of its up axis before and after the probe."""
-    from dgrasp.sim.objects import _stable_pose, new_client, quaternion_matrix
+    from dgrasp.sim.objects import _stable_pose, floor_client, quaternion_matrix
 
-    client = new_client()
+    client = floor_client()
     try:
-        client.setGravity(0, 0, -9.81)
-        client.setTimeStep(1 / 240)
-        floor = client.createCollisionShape(client.GEOM_BOX, halfExtents=[1, 1, 0.05])
-        client.createMultiBody(0, floor, -1, [0, 0, -0.05])
         shape = client.createCollisionShape(client.GEOM_CYLINDER, radius=radius, height=height)
         body = client.createMultiBody(0.1, shape, -1, [0, 0, height / 2 + 0.001])
         for _ in range(360):
